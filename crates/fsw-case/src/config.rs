@@ -31,7 +31,9 @@
 use crate::error::FswError;
 use crate::motion::{ThreadDirection, ToolMotion};
 use crate::scene::PlateSpec;
+use crate::simulation::{FswPhysics, SolverChoice};
 use crate::tool::{ConicalProbe, CylindricalProbe, FlatShoulder, Tool, ToolShape};
+use mps_solvers::heat::TimeScheme;
 use nalgebra::Vector3;
 use serde::Deserialize;
 
@@ -140,16 +142,174 @@ pub struct TimeConfig {
     pub output_every: usize,
 }
 
+/// Which model a scene runs.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum SceneKind {
+    /// The 3-D plate with shoulder and probe (the paper's models).
+    #[default]
+    Volume,
+    /// The 2-D plan view: a horizontal slice through the probe (no shoulder, tilt or thread).
+    PlanView,
+}
+
+/// `[scene]` (optional): which model.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct SceneSection {
+    /// `"volume"` (default) or `"plan_view"`.
+    #[serde(default)]
+    pub kind: SceneKind,
+}
+
+/// A linear-solver name in a scene file.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum SolverName {
+    /// Conjugate gradient, Jacobi preconditioner.
+    PcgJacobi,
+    /// Conjugate gradient, IC(0) preconditioner.
+    PcgIc0,
+    /// Sparse Cholesky (small systems).
+    Direct,
+}
+
+impl From<SolverName> for SolverChoice {
+    fn from(s: SolverName) -> Self {
+        match s {
+            SolverName::PcgJacobi => SolverChoice::PcgJacobi,
+            SolverName::PcgIc0 => SolverChoice::PcgIc0,
+            SolverName::Direct => SolverChoice::Direct,
+        }
+    }
+}
+
+/// A heat time-scheme name in a scene file.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum HeatSchemeName {
+    /// Forward Euler (explicit; checked against its stability limit every step).
+    ForwardEuler,
+    /// Crank–Nicolson.
+    CrankNicolson,
+    /// Backward Euler.
+    BackwardEuler,
+}
+
+/// `[physics]` (optional, every key optional): switches and numerics, defaults of
+/// [`FswPhysics::default`].
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct PhysicsConfig {
+    /// Plastic heat and conduction (default true).
+    pub heat: Option<bool>,
+    /// Air heat-transfer coefficient, W/(m^2 K) (default 50).
+    pub air_h_w_m2k: Option<f64>,
+    /// Backing-plate heat-transfer coefficient on the bottom layer, W/(m^2 K) (default 0).
+    pub backing_h_w_m2k: Option<f64>,
+    /// Ambient and initial temperature, K (default 293).
+    pub ambient_k: Option<f64>,
+    /// Heat time scheme (default `"forward_euler"`).
+    pub heat_scheme: Option<HeatSchemeName>,
+    /// PPE compressibility `1/K`, 1/Pa (default 1/70e9).
+    pub compressibility_1_pa: Option<f64>,
+    /// Effective radius in `l0` (default 2.1).
+    pub re_over_l0: Option<f64>,
+    /// Viscous solver (default `"pcg_ic0"`).
+    pub viscous_solver: Option<SolverName>,
+    /// Viscous relative tolerance (default 1e-6).
+    pub viscous_tolerance: Option<f64>,
+    /// Pressure solver (default `"pcg_ic0"`).
+    pub pressure_solver: Option<SolverName>,
+    /// Pressure relative tolerance (default 1e-6).
+    pub pressure_tolerance: Option<f64>,
+    /// Gravity, m/s^2 along -z (default 9.81; ignored in the plan view).
+    pub gravity_m_s2: Option<f64>,
+}
+
+impl PhysicsConfig {
+    fn resolve(&self) -> Result<FswPhysics, FswError> {
+        let d = FswPhysics::default();
+        let nonneg = |name: &'static str, v: Option<f64>, default: f64| match v {
+            None => Ok(default),
+            Some(x) if x.is_finite() && x >= 0.0 => Ok(x),
+            Some(x) => Err(FswError::OutOfRange {
+                name,
+                value: x,
+                hint: "must be finite and >= 0",
+            }),
+        };
+        let pos = |name: &'static str, v: Option<f64>, default: f64, unit| match v {
+            None => Ok(default),
+            Some(x) => crate::error::positive(name, x, unit),
+        };
+        let tol = |name: &'static str, v: Option<f64>, default: f64| match v {
+            None => Ok(default),
+            Some(x) if x > 0.0 && x < 1.0 => Ok(x),
+            Some(x) => Err(FswError::OutOfRange {
+                name,
+                value: x,
+                hint: "a relative tolerance lies in (0, 1), e.g. 1e-6",
+            }),
+        };
+        let re = pos("physics.re_over_l0", self.re_over_l0, d.re_over_l0, "l0")?;
+        if !(1.5..=4.5).contains(&re) {
+            return Err(FswError::OutOfRange {
+                name: "physics.re_over_l0",
+                value: re,
+                hint: "use an effective radius between 1.5 and 4.5 l0 (the paper: about 2)",
+            });
+        }
+        Ok(FswPhysics {
+            heat: self.heat.unwrap_or(d.heat),
+            air_h: nonneg("physics.air_h_w_m2k", self.air_h_w_m2k, d.air_h)?,
+            backing_h: nonneg("physics.backing_h_w_m2k", self.backing_h_w_m2k, d.backing_h)?,
+            ambient: pos("physics.ambient_k", self.ambient_k, d.ambient, "K")?,
+            heat_scheme: match self.heat_scheme {
+                None => d.heat_scheme,
+                Some(HeatSchemeName::ForwardEuler) => TimeScheme::ForwardEuler,
+                Some(HeatSchemeName::CrankNicolson) => TimeScheme::CrankNicolson,
+                Some(HeatSchemeName::BackwardEuler) => TimeScheme::BackwardEuler,
+            },
+            compressibility: nonneg(
+                "physics.compressibility_1_pa",
+                self.compressibility_1_pa,
+                d.compressibility,
+            )?,
+            re_over_l0: re,
+            viscous_solver: self.viscous_solver.map_or(d.viscous_solver, Into::into),
+            viscous_tolerance: tol(
+                "physics.viscous_tolerance",
+                self.viscous_tolerance,
+                d.viscous_tolerance,
+            )?,
+            pressure_solver: self.pressure_solver.map_or(d.pressure_solver, Into::into),
+            pressure_tolerance: tol(
+                "physics.pressure_tolerance",
+                self.pressure_tolerance,
+                d.pressure_tolerance,
+            )?,
+            gravity: nonneg("physics.gravity_m_s2", self.gravity_m_s2, d.gravity)?,
+        })
+    }
+}
+
 /// A whole scene file.
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct SceneConfig {
+    /// Which model (optional; default the 3-D volume).
+    #[serde(default)]
+    pub scene: SceneSection,
     /// Plate.
     pub plate: PlateConfig,
     /// Tool.
     pub tool: ToolConfig,
     /// Time stepping.
     pub time: TimeConfig,
+    /// Physics switches and numerics (optional).
+    #[serde(default)]
+    pub physics: PhysicsConfig,
 }
 
 /// A probe of either shape, for scenes chosen at run time.
@@ -203,6 +363,10 @@ pub struct ValidatedScene {
     pub end: f64,
     /// Steps between outputs.
     pub output_every: usize,
+    /// Which model.
+    pub kind: SceneKind,
+    /// Physics switches and numerics.
+    pub physics: FswPhysics,
 }
 
 impl SceneConfig {
@@ -274,7 +438,15 @@ impl SceneConfig {
             });
         }
         let edge = p.edge_layers as f64 * p.spacing_mm;
-        if t.probe_length_mm > p.thickness_mm - edge - p.spacing_mm {
+        let plan = self.scene.kind == SceneKind::PlanView;
+        if plan && t.tilt_deg != 0.0 {
+            return Err(FswError::OutOfRange {
+                name: "tool.tilt_deg",
+                value: t.tilt_deg,
+                hint: "a plan view (scene.kind = \"plan_view\") has no tilt: set tilt_deg = 0.0",
+            });
+        }
+        if !plan && t.probe_length_mm > p.thickness_mm - edge - p.spacing_mm {
             return Err(FswError::OutOfRange {
                 name: "tool.probe_length_mm",
                 value: t.probe_length_mm,
@@ -282,7 +454,8 @@ impl SceneConfig {
                     "the probe would reach the rigid bottom layers: shorten it or thicken the plate",
             });
         }
-        let start = Vector3::new(0.5 * plate.length, 0.5 * plate.width, plate.thickness);
+        let top = if plan { 0.0 } else { plate.thickness };
+        let start = Vector3::new(0.5 * plate.length, 0.5 * plate.width, top);
         let mut motion = ToolMotion::from_paper_units(
             t.rotation_rpm,
             t.traverse_mm_per_min,
@@ -304,8 +477,13 @@ impl SceneConfig {
                 hint: "write an output at least every N >= 1 steps",
             });
         }
-        // The shoulder rim must stay clear of the rigid edges for the whole run.
-        let radius = shoulder.radius();
+        // The shoulder rim (the probe in a plan view) must stay clear of the rigid edges for
+        // the whole run.
+        let radius = if plan {
+            probe.radius_at(0.0)
+        } else {
+            shoulder.radius()
+        };
         let travel = motion.traverse_speed * time.end_s;
         let margin = (edge + p.spacing_mm) * MM;
         let clear_x =
@@ -334,6 +512,8 @@ impl SceneConfig {
             dt: time.dt_s,
             end: time.end_s,
             output_every: time.output_every,
+            kind: self.scene.kind,
+            physics: self.physics.resolve()?,
         })
     }
 }

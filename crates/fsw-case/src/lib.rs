@@ -6,20 +6,27 @@
 //! [`output`] writes VTU/PVD particle files and PNG charts, each atomically.
 //! SI units throughout (m, s, rad); constructors taking the paper's units say so in their names.
 //!
-//! The coupled FSW step and the scene files build on `mps-solvers` and are not here yet.
+//! [`simulation`] couples them with `mps-solvers` and `materials` into the FSW step.
 #![warn(missing_docs)]
 
 pub mod config;
 pub mod error;
 pub mod motion;
 pub mod output;
+pub mod run;
 pub mod scene;
+pub mod simulation;
 pub mod tool;
 
-pub use config::{AnyProbe, SceneConfig, SceneError, ValidatedScene};
+pub use config::{AnyProbe, SceneConfig, SceneError, SceneKind, ValidatedScene};
 pub use error::FswError;
 pub use motion::{ThreadDirection, ToolMotion};
+pub use run::{run_scene, Progress, RunSummary};
 pub use scene::{
     build_plan_view, build_scene, joint_side, JointSide, ParticleRole, PlateSpec, Scene,
+};
+pub use simulation::{
+    EnergyTotals, FswMaterials, FswPhysics, FswSimulation, FswStepReport, RunError, SolverChoice,
+    ToolKinematics, ToolLoads,
 };
 pub use tool::{ConicalProbe, CylindricalProbe, FlatShoulder, Tool, ToolPart, ToolShape};

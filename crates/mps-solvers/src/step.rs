@@ -37,7 +37,7 @@ use crate::pressure::{
 use crate::surface::SurfaceDetection;
 use crate::viscous::{ViscousStats, ViscousTerm};
 use mps_kernels::{
-    divergence, number_density, GradientScheme, LatticeConstants, OperatorContext,
+    divergence, number_density, GradientScheme, LatticeConstants, NeighborList, OperatorContext,
     StandardGradient, VerletNeighbors, WeightFunction,
 };
 use nalgebra::SVector;
@@ -364,6 +364,20 @@ where
     /// Lattice constants of the number-density, gradient and Laplacian radii.
     pub fn lattice_constants(&self) -> [LatticeConstants; 3] {
         [self.c_density, self.c_gradient, self.c_laplacian]
+    }
+
+    /// The step's neighbour list, valid for `pos` (rebuilt first if some particle moved more
+    /// than half the skin since the last build). It holds every pair within the largest
+    /// effective radius, so callers evaluating operators after a step (strain rate, heat,
+    /// diagnostics) can share it instead of keeping a second list.
+    pub fn neighbor_list(&mut self, pos: &[SVector<f64, D>]) -> Result<&NeighborList, StepError> {
+        self.ensure_list(pos)?;
+        Ok(self.neighbors.list())
+    }
+
+    /// The weight function.
+    pub fn weight(&self) -> W {
+        self.weight
     }
 
     /// Rebuilds the Verlet list if needed; returns whether it did.

@@ -128,3 +128,30 @@ pub(crate) fn rhs_norm(b: &[f64], x: &mut [f64]) -> Result<Option<f64>, SolverEr
     }
     Ok(Some(b_norm))
 }
+
+/// A boxed solver is a solver, so the choice can be made at run time (from a scene file) without
+/// giving up the static dispatch of the step pipeline elsewhere.
+impl<S: LinearSolver + ?Sized> LinearSolver for Box<S> {
+    fn name(&self) -> &'static str {
+        (**self).name()
+    }
+    fn prepare(&mut self, op: &dyn LinearOperator) -> Result<(), SolverError> {
+        (**self).prepare(op)
+    }
+    fn solve_prepared(
+        &mut self,
+        op: &dyn LinearOperator,
+        b: &[f64],
+        x: &mut [f64],
+    ) -> Result<SolveStats, SolverError> {
+        (**self).solve_prepared(op, b, x)
+    }
+    fn solve(
+        &mut self,
+        op: &dyn LinearOperator,
+        b: &[f64],
+        x: &mut [f64],
+    ) -> Result<SolveStats, SolverError> {
+        (**self).solve(op, b, x)
+    }
+}

@@ -1,0 +1,730 @@
+//! The coupled FSW step (SPEC §1, §3): the workpiece as a highly viscous fluid whose viscosity
+//! follows the flow-stress law, driven by the rigid, rotating and traversing tool, with plastic
+//! heating and conduction in tool and workpiece.
+//!
+//! One [`FswSimulation::step`] of `dt`:
+//!
+//! 1. the viscous prediction, pressure Poisson equation and correction of
+//!    [`SemiImplicitStep`] with [`ImplicitViscosity`] at the per-particle dynamic viscosity
+//!    `eta_i^k` (harmonic-mean coupling), the PPE with the number-density source and the
+//!    material's compressibility `1/K` on the diagonal, the [`MinimumValue`] pressure
+//!    gradient; the tool particles are walls with the prescribed velocity of
+//!    [`ToolKinematics`] (rigid motion plus the thread velocity on the probe's lateral face)
+//!    and move by the exact rigid motion; the plate's edges are walls at rest (clamped);
+//! 2. the velocity gradient `L_i` at the new positions ([`CorrectedGradient`]), the equivalent
+//!    strain rate `epsdot_i = sqrt(2/3 D:D)` with `D = (L + L^T)/2`, and the viscosity
+//!    `eta_i^{k+1} = eta(epsdot_i, T_i^k)` of the flow-stress law ([`ViscosityModel`];
+//!    Sellars–Tegart `eta = sigma / (3 epsdot)` for the paper's case) on every particle (fluid
+//!    and walls alike, so the wall coupling `eta_ij` is the harmonic mean of two evaluations
+//!    of the same law);
+//! 3. heat (when on): the plastic heat `Q_i = 0.9 * 3 eta_i epsdot_i^2` (`= 0.9 sigma epsdot`)
+//!    on workpiece particles, conduction with the harmonic-mean conductivity between all
+//!    particles (tool and workpiece), air convection `h (T - T_inf) / l0` on particles the step
+//!    marks as free surface (number density below `beta n0`), an optional backing-plate
+//!    coefficient on the plate's bottom layer ([`HeatSolver`]);
+//! 4. diagnostics ([`ToolLoads`], [`FswStepReport`]): the force, torque and mechanical power
+//!    the tool exerts on the workpiece from the same pair terms the step uses, the viscous
+//!    dissipation `sum_i 3 eta_i epsdot_i^2 V`, the heat into the tool and to the air.
+//!
+//! Everything is deterministic for any thread count: per-particle values are computed by one
+//! task each and sums run sequentially in particle order.
+
+pub mod kinematics;
+
+pub use kinematics::{lift, project, ToolKinematics};
+
+use crate::error::FswError;
+use crate::motion::ToolMotion;
+use crate::scene::{JointSide, ParticleRole, Scene};
+use materials::{HeatGeneration, ViscosityModel};
+use mps_kernels::{
+    equivalent_strain_rates, velocity_gradient, CorrectedGradient, GradientScheme, InverseDistance,
+    LaplacianScheme, MinimumValue, OperatorContext, StandardGradient, VariableCoefficientLaplacian,
+};
+use mps_solvers::heat::TimeScheme;
+use mps_solvers::heat::{HeatError, HeatSettings, HeatSolver, HeatStats, ThermalParticles};
+use mps_solvers::linear::{DirectCholesky, LinearSolver, Pcg, SolverSettings};
+use mps_solvers::{
+    ImplicitViscosity, NumberDensitySource, ParticleKind, Particles, SemiImplicitStep, StepConfig,
+    StepError, StepReport, TimeStepControl, ViscousSolver, WallMotion,
+};
+use nalgebra::{SMatrix, SVector, Vector3};
+use rayon::prelude::*;
+
+/// A linear solver choice for a scene file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SolverChoice {
+    /// Conjugate gradient with the Jacobi preconditioner.
+    PcgJacobi,
+    /// Conjugate gradient with incomplete Cholesky IC(0).
+    PcgIc0,
+    /// faer's sparse Cholesky (small systems, reference).
+    Direct,
+}
+
+impl SolverChoice {
+    fn pressure(self, tolerance: f64) -> Box<dyn LinearSolver + Send> {
+        let s = SolverSettings::with_relative_tolerance(tolerance);
+        match self {
+            SolverChoice::PcgJacobi => Box::new(Pcg::jacobi(s)),
+            SolverChoice::PcgIc0 => Box::new(Pcg::ic0(s)),
+            SolverChoice::Direct => Box::new(DirectCholesky::new(s)),
+        }
+    }
+    fn viscous(self) -> ViscousSolver {
+        match self {
+            SolverChoice::PcgJacobi => ViscousSolver::PcgJacobi,
+            SolverChoice::PcgIc0 => ViscousSolver::PcgIc0,
+            SolverChoice::Direct => ViscousSolver::Direct,
+        }
+    }
+}
+
+/// Physics switches and numerical parameters of an FSW run (SI units).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FswPhysics {
+    /// Plastic heat and conduction on; `false` keeps every particle at [`ambient`](Self::ambient)
+    /// (a scene that needs no heat does not pay for it).
+    pub heat: bool,
+    /// Air heat-transfer coefficient on free-surface particles, W/(m^2 K). Paper: 50.
+    pub air_h: f64,
+    /// Backing-plate heat-transfer coefficient on the plate's bottom layer, W/(m^2 K)
+    /// (3-D only). Default 0: adiabatic, as in the paper.
+    pub backing_h: f64,
+    /// Ambient and initial temperature `T_inf`, K. Paper: 293.
+    pub ambient: f64,
+    /// Time scheme of the heat step. Default forward Euler: `alpha dt / l0^2` is about 0.04 at
+    /// the paper's step (SPEC §3.3), well inside its limit, which the solver checks every step.
+    pub heat_scheme: TimeScheme,
+    /// Compressibility `1/K` on the PPE diagonal, 1/Pa. Default `1/70 GPa` (aluminium's bulk
+    /// modulus): keeps the PPE well posed where a cluster of particles touches no free surface
+    /// (a clamped plate, the plan view).
+    pub compressibility: f64,
+    /// Effective radius of every operator in units of `l0`. Default 2.1 (the paper: "about 2 l0").
+    pub re_over_l0: f64,
+    /// Solver of the implicit viscous prediction.
+    pub viscous_solver: SolverChoice,
+    /// Relative tolerance of the viscous solve.
+    pub viscous_tolerance: f64,
+    /// Solver of the pressure Poisson equation.
+    pub pressure_solver: SolverChoice,
+    /// Relative tolerance of the pressure solve.
+    pub pressure_tolerance: f64,
+    /// Gravity (m/s^2) along `-z` in 3-D (ignored in 2-D). Default 9.81.
+    pub gravity: f64,
+}
+
+impl Default for FswPhysics {
+    fn default() -> Self {
+        Self {
+            heat: true,
+            air_h: 50.0,
+            backing_h: 0.0,
+            ambient: 293.0,
+            heat_scheme: TimeScheme::ForwardEuler,
+            compressibility: 1.0 / 70e9,
+            re_over_l0: 2.1,
+            viscous_solver: SolverChoice::PcgIc0,
+            viscous_tolerance: 1e-6,
+            pressure_solver: SolverChoice::PcgIc0,
+            pressure_tolerance: 1e-6,
+            gravity: 9.81,
+        }
+    }
+}
+
+/// Materials of an FSW run: the workpiece's viscosity law and density, the thermal properties
+/// of workpiece and tool (constant, evaluated at the ambient temperature) and the fraction of
+/// plastic work turned into heat.
+pub struct FswMaterials {
+    /// Dynamic viscosity law `eta(epsdot, T)`, Pa s.
+    pub viscosity: Box<dyn ViscosityModel + Send + Sync>,
+    /// Workpiece density, kg/m^3.
+    pub density: f64,
+    /// Workpiece conductivity (W/(m K)) and volumetric heat capacity (J/(m^3 K)).
+    pub workpiece_thermal: (f64, f64),
+    /// Tool conductivity (W/(m K)) and volumetric heat capacity (J/(m^3 K)).
+    pub tool_thermal: (f64, f64),
+    /// Plastic heat `Q = beta sigma epsdot`.
+    pub heat_generation: HeatGeneration,
+}
+
+impl std::fmt::Debug for FswMaterials {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("FswMaterials")
+            .field("density", &self.density)
+            .field("workpiece_thermal", &self.workpiece_thermal)
+            .field("tool_thermal", &self.tool_thermal)
+            .field("heat_generation", &self.heat_generation)
+            .finish_non_exhaustive()
+    }
+}
+
+impl FswMaterials {
+    /// The paper's materials (SPEC §2): A1100 with the Sellars–Tegart viscosity and its
+    /// documented regularisation, the paper's tool, `beta = 0.9`; properties at `ambient` (K).
+    pub fn paper(ambient: f64) -> Self {
+        use materials::ThermalProperties;
+        let al = materials::presets::a1100();
+        let tool = materials::presets::paper_tool();
+        Self {
+            viscosity: Box::new(al.plastic_viscosity()),
+            density: al.thermal().density(ambient),
+            workpiece_thermal: (
+                al.thermal().conductivity(ambient),
+                al.thermal().volumetric_heat_capacity(ambient),
+            ),
+            tool_thermal: (
+                tool.thermal().conductivity(ambient),
+                tool.thermal().volumetric_heat_capacity(ambient),
+            ),
+            heat_generation: HeatGeneration::default(),
+        }
+    }
+}
+
+/// Failures of an FSW run, each naming the simulated time where it happened.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The set-up is invalid.
+    #[error("invalid FSW set-up: {0}")]
+    Setup(#[from] FswError),
+    /// The MPS step (viscous, pressure, correction, checks) failed.
+    #[error("MPS step failed at t = {time:.6} s: {source}")]
+    Step {
+        /// Simulated time at the start of the failed step (s).
+        time: f64,
+        /// What failed.
+        source: StepError,
+    },
+    /// The heat step failed.
+    #[error("heat step failed at t = {time:.6} s: {source}")]
+    Heat {
+        /// Simulated time at the start of the failed step (s).
+        time: f64,
+        /// What failed.
+        source: HeatError,
+    },
+    /// A scene file is invalid.
+    #[error(transparent)]
+    Scene(#[from] crate::config::SceneError),
+    /// Writing an output failed.
+    #[error(transparent)]
+    Output(#[from] crate::output::OutputError),
+}
+
+/// Loads the tool exerts on the workpiece during one step, from the pair terms of the viscous
+/// and pressure operators between workpiece particles `i` and tool particles `j`
+/// (`V = l0^D`, in 2-D per metre of depth):
+///
+/// ```text
+/// f_ij = V [ a_ij (u_j - u_i) - g_ij (P_j - P^_i) ],   a_ij = (2D / (lambda n0)) eta_ij w_ij
+/// F = sum f_ij,   M = a . sum (x_j - o) x f_ij,   P_mech = sum f_ij . u_j
+/// ```
+///
+/// with `g_ij` the [`MinimumValue`] gradient weights, `o` the tool origin and `a` its axis.
+/// For a rigid tool `P_mech = F . v + omega M + (thread term)`.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ToolLoads {
+    /// Force on the workpiece (N; N/m in 2-D), world frame.
+    pub force: Vector3<f64>,
+    /// Torque about the tool axis on the workpiece (N m; N in 2-D): what the spindle supplies.
+    pub torque: f64,
+    /// Mechanical power delivered to the workpiece `sum f_ij . u_j` (W; W/m in 2-D).
+    pub power: f64,
+}
+
+/// What one coupled step did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FswStepReport {
+    /// The MPS step (time, solver statistics).
+    pub mps: StepReport,
+    /// The heat step, when heat is on.
+    pub heat: Option<HeatStats>,
+    /// Loads of the tool on the workpiece.
+    pub loads: ToolLoads,
+    /// Viscous dissipation `sum_i 3 eta_i epsdot_i^2 V` over workpiece particles (W).
+    pub dissipation: f64,
+    /// Plastic heat released `sum_i Q_i V` (W; 0 with heat off).
+    pub plastic_heat: f64,
+    /// Conduction from the workpiece into the tool `sum_{i tool, j not} a_ij (T_j - T_i) V` (W).
+    pub heat_into_tool: f64,
+    /// Convective loss to air and backing plate (W).
+    pub heat_to_air: f64,
+    /// Highest temperature (K).
+    pub peak_temperature: f64,
+}
+
+/// Time integrals of the energy flows since the start (J; J/m in 2-D).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct EnergyTotals {
+    /// Mechanical work of the tool on the workpiece.
+    pub mechanical_work: f64,
+    /// Viscous dissipation.
+    pub dissipation: f64,
+    /// Plastic heat released.
+    pub plastic_heat: f64,
+    /// Heat conducted into the tool.
+    pub heat_into_tool: f64,
+    /// Heat lost to air (and backing plate).
+    pub heat_to_air: f64,
+}
+
+type Step<const D: usize> = SemiImplicitStep<
+    D,
+    InverseDistance,
+    ImplicitViscosity,
+    NumberDensitySource,
+    MinimumValue<StandardGradient>,
+    Box<dyn LinearSolver + Send>,
+    ToolKinematics<D>,
+>;
+
+/// The coupled FSW simulation over a [`Scene`]: particle state, temperature, viscosity and the
+/// step pipeline (see the [module docs](self)).
+pub struct FswSimulation<const D: usize> {
+    step: Step<D>,
+    particles: Particles<D>,
+    roles: Vec<ParticleRole>,
+    sides: Vec<JointSide>,
+    is_tool: Vec<bool>,
+    bottom: Vec<bool>,
+    temperature: Vec<f64>,
+    eta: Vec<f64>,
+    epsdot: Vec<f64>,
+    grad: Vec<SMatrix<f64, D, D>>,
+    heat: Option<HeatSolver>,
+    materials: FswMaterials,
+    physics: FswPhysics,
+    l0: f64,
+    totals: EnergyTotals,
+}
+
+impl<const D: usize> std::fmt::Debug for FswSimulation<D> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("FswSimulation")
+            .field("particles", &self.particles.len())
+            .field("time", &self.step.time())
+            .field("physics", &self.physics)
+            .finish_non_exhaustive()
+    }
+}
+
+impl<const D: usize> FswSimulation<D> {
+    /// A simulation of `scene` (particles at rest, at the ambient temperature) with the tool
+    /// moving by `motion`, spacing `l0` (m), fixed step `dt` (s).
+    ///
+    /// # Errors
+    /// [`RunError::Setup`] for non-positive `l0`, `dt` or material values, a scene without
+    /// workpiece or tool particles; [`RunError::Step`] / [`RunError::Heat`] where the solvers
+    /// refuse their parameters.
+    pub fn new(
+        scene: Scene<D>,
+        motion: ToolMotion,
+        l0: f64,
+        dt: f64,
+        materials: FswMaterials,
+        physics: FswPhysics,
+    ) -> Result<Self, RunError> {
+        crate::error::positive("spacing", l0, "m")?;
+        crate::error::positive("time.dt_s", dt, "s")?;
+        crate::error::positive("density", materials.density, "kg/m^3")?;
+        crate::error::positive("re_over_l0", physics.re_over_l0, "-")?;
+        crate::error::positive("ambient", physics.ambient, "K")?;
+        if D == 2 && motion.tilt != 0.0 {
+            return Err(FswError::OutOfRange {
+                name: "tilt_deg",
+                value: motion.tilt.to_degrees(),
+                hint: "a plan view has no tilt: its rotation axis is normal to the plane",
+            }
+            .into());
+        }
+        let n = scene.positions.len();
+        let tools = scene
+            .roles
+            .iter()
+            .filter(|r| matches!(r, ParticleRole::Tool(_)))
+            .count();
+        let fluid = scene
+            .roles
+            .iter()
+            .filter(|r| **r == ParticleRole::Workpiece)
+            .count();
+        if tools == 0 || fluid == 0 {
+            return Err(FswError::OutOfRange {
+                name: "scene",
+                value: n as f64,
+                hint: "the scene needs workpiece and tool particles",
+            }
+            .into());
+        }
+        let mut particles = Particles::<D>::new();
+        for (x, role) in scene.positions.iter().zip(&scene.roles) {
+            let kind = match role {
+                ParticleRole::Workpiece => ParticleKind::Fluid,
+                ParticleRole::Edge | ParticleRole::Tool(_) => ParticleKind::Wall,
+            };
+            particles.push(kind, *x, SVector::zeros());
+        }
+        let is_tool: Vec<bool> = scene
+            .roles
+            .iter()
+            .map(|r| matches!(r, ParticleRole::Tool(_)))
+            .collect();
+        let bottom: Vec<bool> = scene
+            .positions
+            .iter()
+            .zip(&scene.roles)
+            .map(|(x, r)| D == 3 && *r == ParticleRole::Edge && x[D - 1] < l0)
+            .collect();
+        let re = physics.re_over_l0 * l0;
+        let mut gravity = SVector::<f64, D>::zeros();
+        if D == 3 {
+            gravity[D - 1] = -physics.gravity;
+        }
+        let mut cfg = StepConfig::new(l0, materials.density, gravity, TimeStepControl::Fixed(dt));
+        cfg.r_e_density = re;
+        cfg.r_e_gradient = re;
+        cfg.r_e_laplacian = re;
+        cfg.pressure.compressibility = physics.compressibility;
+        cfg.pressure.clamp_negative = false;
+        let eta0 = materials.viscosity.eta(0.0, physics.ambient);
+        crate::error::positive("viscosity at rest", eta0, "Pa s")?;
+        let eta = vec![eta0; n];
+        let viscous = ImplicitViscosity::new(eta.clone())
+            .with_solver(physics.viscous_solver.viscous())
+            .with_settings(SolverSettings::with_relative_tolerance(
+                physics.viscous_tolerance,
+            ));
+        let walls = ToolKinematics::new(motion, &scene.roles);
+        let step = SemiImplicitStep::new(
+            cfg,
+            InverseDistance,
+            viscous,
+            NumberDensitySource::default(),
+            MinimumValue(StandardGradient),
+            physics.pressure_solver.pressure(physics.pressure_tolerance),
+            walls,
+        )
+        .map_err(|source| RunError::Step { time: 0.0, source })?;
+        let heat = if physics.heat {
+            let heat_err = |source| RunError::Heat { time: 0.0, source };
+            let (k_w, c_w) = materials.workpiece_thermal;
+            let (k_t, c_t) = materials.tool_thermal;
+            let mut thermal =
+                ThermalParticles::uniform(n, k_w, c_w, physics.ambient).map_err(heat_err)?;
+            for i in (0..n).filter(|&i| is_tool[i]) {
+                thermal.set_material(i, k_t, c_t).map_err(heat_err)?;
+            }
+            Some(
+                HeatSolver::new(thermal, l0, HeatSettings::new(physics.heat_scheme))
+                    .map_err(heat_err)?,
+            )
+        } else {
+            None
+        };
+        Ok(Self {
+            step,
+            particles,
+            roles: scene.roles,
+            sides: scene.sides,
+            is_tool,
+            bottom,
+            temperature: vec![physics.ambient; n],
+            eta,
+            epsdot: vec![0.0; n],
+            grad: vec![SMatrix::zeros(); n],
+            heat,
+            materials,
+            physics,
+            l0,
+            totals: EnergyTotals::default(),
+        })
+    }
+
+    /// Particle state (positions m, velocities m/s, pressures Pa, kinds).
+    pub fn particles(&self) -> &Particles<D> {
+        &self.particles
+    }
+    /// Scene role of every particle.
+    pub fn roles(&self) -> &[ParticleRole] {
+        &self.roles
+    }
+    /// Joint side of every particle at `t = 0` (tracer colour).
+    pub fn sides(&self) -> &[JointSide] {
+        &self.sides
+    }
+    /// Temperature of every particle (K).
+    pub fn temperature(&self) -> &[f64] {
+        &self.temperature
+    }
+    /// Dynamic viscosity of every particle (Pa s).
+    pub fn viscosity(&self) -> &[f64] {
+        &self.eta
+    }
+    /// Equivalent strain rate of every particle (1/s).
+    pub fn strain_rate(&self) -> &[f64] {
+        &self.epsdot
+    }
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.step.time()
+    }
+    /// Completed steps.
+    pub fn steps(&self) -> u64 {
+        self.step.steps()
+    }
+    /// Spacing `l0` (m).
+    pub fn spacing(&self) -> f64 {
+        self.l0
+    }
+    /// Particle volume `l0^D` (m^D).
+    pub fn particle_volume(&self) -> f64 {
+        self.l0.powi(D as i32)
+    }
+    /// The tool motion.
+    pub fn motion(&self) -> &ToolMotion {
+        self.step.walls.motion()
+    }
+    /// Whether particle `i` belongs to the tool.
+    pub fn is_tool(&self, i: usize) -> bool {
+        self.is_tool[i]
+    }
+    /// Physics and numerics of the run.
+    pub fn physics(&self) -> &FswPhysics {
+        &self.physics
+    }
+    /// Time integrals of the energy flows since the start.
+    pub fn totals(&self) -> EnergyTotals {
+        self.totals
+    }
+
+    /// Mean temperature (K) of workpiece particles within `radius` (m) of the tool axis and,
+    /// in 3-D, between the shoulder face and `depth` (m) below it (tool frame); `None` when no
+    /// particle is there.
+    pub fn mean_temperature_near_tool(&self, radius: f64, depth: f64) -> Option<f64> {
+        let motion = self.motion();
+        let t = self.time();
+        let (sum, count) = self
+            .particles
+            .position
+            .iter()
+            .zip(&self.roles)
+            .zip(&self.temperature)
+            .filter(|((x, r), _)| {
+                if **r != ParticleRole::Workpiece {
+                    return false;
+                }
+                let local = motion.to_tool(&lift(*x), t);
+                local.x.hypot(local.y) <= radius && (D == 2 || (-depth..=0.0).contains(&local.z))
+            })
+            .fold((0.0, 0usize), |(s, c), (_, &temp)| (s + temp, c + 1));
+        (count > 0).then(|| sum / count as f64)
+    }
+
+    /// Velocity gradient, equivalent strain rate and viscosity at the current state (one task
+    /// per particle).
+    fn update_viscosity(&mut self) -> Result<(), StepError> {
+        let re = self.physics.re_over_l0 * self.l0;
+        let consts = self.step.lattice_constants()[1];
+        let list = self.step.neighbor_list(&self.particles.position)?;
+        let ctx =
+            OperatorContext::new(&self.particles.position, list, InverseDistance, re, consts)?;
+        velocity_gradient(
+            &ctx,
+            &CorrectedGradient,
+            &self.particles.velocity,
+            &mut self.grad,
+        )?;
+        equivalent_strain_rates(&self.grad, &mut self.epsdot)?;
+        let model = &self.materials.viscosity;
+        let (eps, temp) = (&self.epsdot, &self.temperature);
+        self.eta
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, e)| *e = model.eta(eps[i], temp[i]));
+        if let Some(i) = self.eta.iter().position(|e| !(e.is_finite() && *e > 0.0)) {
+            return Err(StepError::NonFinite {
+                step: Some(self.step.steps()),
+                particle: i,
+                quantity: "viscosity",
+            });
+        }
+        Ok(())
+    }
+
+    /// Advances the simulation by one step (see the [module docs](self)). On error the state is
+    /// partly updated and should be discarded.
+    pub fn step(&mut self) -> Result<FswStepReport, RunError> {
+        let t0 = self.time();
+        let step_err = |source| RunError::Step { time: t0, source };
+        self.step.viscous.set_viscosity(&self.eta);
+        let mps = self.step.step(&mut self.particles).map_err(step_err)?;
+        // Wall velocities at the new time (for the diagnostics and the outputs).
+        let t1 = self.time();
+        {
+            let walls = &self.step.walls;
+            let p = &mut self.particles;
+            p.velocity
+                .par_iter_mut()
+                .zip(p.position.par_iter())
+                .zip(p.kind.par_iter())
+                .enumerate()
+                .filter(|(_, (_, k))| k.is_fixed())
+                .for_each(|(i, ((u, x), _))| *u = walls.velocity(t1, i, x));
+        }
+        self.update_viscosity().map_err(step_err)?;
+        let vol = self.particle_volume();
+        let fluid = |i: usize| self.particles.kind[i] == ParticleKind::Fluid;
+        let dissipation: f64 = (0..self.eta.len())
+            .filter(|&i| fluid(i))
+            .map(|i| 3.0 * self.eta[i] * self.epsdot[i] * self.epsdot[i] * vol)
+            .sum();
+        let loads = self.tool_loads().map_err(step_err)?;
+        let (heat, plastic_heat, heat_into_tool, heat_to_air) = self.heat_step(t0, mps.dt)?;
+        let dt = mps.dt;
+        self.totals.mechanical_work += loads.power * dt;
+        self.totals.dissipation += dissipation * dt;
+        self.totals.plastic_heat += plastic_heat * dt;
+        self.totals.heat_into_tool += heat_into_tool * dt;
+        self.totals.heat_to_air += heat_to_air * dt;
+        let peak_temperature = self.temperature.iter().copied().fold(f64::MIN, f64::max);
+        Ok(FswStepReport {
+            mps,
+            heat,
+            loads,
+            dissipation,
+            plastic_heat,
+            heat_into_tool,
+            heat_to_air,
+            peak_temperature,
+        })
+    }
+
+    /// Heat step at the current positions: sources, convection flags, conduction into the tool.
+    /// Returns the statistics, plastic heat (W), heat into the tool (W), convective loss (W).
+    fn heat_step(
+        &mut self,
+        t0: f64,
+        dt: f64,
+    ) -> Result<(Option<HeatStats>, f64, f64, f64), RunError> {
+        let heat_err = |source| RunError::Heat { time: t0, source };
+        let Some(heat) = self.heat.as_mut() else {
+            return Ok((None, 0.0, 0.0, 0.0));
+        };
+        let re = self.physics.re_over_l0 * self.l0;
+        let consts = self.step.lattice_constants()[2];
+        let vol = self.l0.powi(D as i32);
+        let kind = &self.particles.kind;
+        let surface = self.step.surface().to_vec();
+        {
+            let th = heat.particles_mut();
+            let gen = &self.materials.heat_generation;
+            for i in 0..kind.len() {
+                th.source[i] = if kind[i] == ParticleKind::Fluid {
+                    gen.rate_from_viscosity(self.eta[i], self.epsdot[i])
+                } else {
+                    0.0
+                };
+                th.convection[i] = if self.bottom[i] {
+                    self.physics.backing_h
+                } else if surface.get(i).copied().unwrap_or(false) {
+                    self.physics.air_h
+                } else {
+                    0.0
+                };
+            }
+        }
+        let plastic: f64 = heat.particles().source.iter().map(|q| q * vol).sum();
+        let list = self
+            .step
+            .neighbor_list(&self.particles.position)
+            .map_err(|source| RunError::Step { time: t0, source })?;
+        let ctx = OperatorContext::new(&self.particles.position, list, InverseDistance, re, consts)
+            .map_err(|e| heat_err(HeatError::from(e)))?;
+        // Conduction into the tool at T^n, from the same pair coefficients as the heat step.
+        let k = &heat.particles().conductivity;
+        let scheme = VariableCoefficientLaplacian { coefficient: k };
+        let is_tool = &self.is_tool;
+        let temp = &self.temperature;
+        let into_tool: Vec<f64> = (0..kind.len())
+            .into_par_iter()
+            .map_init(Vec::new, |a, i| {
+                if !is_tool[i] {
+                    return 0.0;
+                }
+                LaplacianScheme::<D>::row_coefficients(&scheme, &ctx, i, a);
+                list.neighbors(i)
+                    .iter()
+                    .zip(a.iter())
+                    .filter(|(&j, _)| !is_tool[j as usize])
+                    .map(|(&j, &aij)| aij * (temp[j as usize] - temp[i]))
+                    .sum::<f64>()
+                    * vol
+            })
+            .collect();
+        let heat_into_tool: f64 = into_tool.iter().sum();
+        let stats = heat
+            .step(&ctx, dt, &mut self.temperature)
+            .map_err(heat_err)?;
+        let to_air = stats.energy.convection_loss / dt;
+        Ok((Some(stats), plastic, heat_into_tool, to_air))
+    }
+
+    /// Force, torque and power of the tool on the workpiece (see [`ToolLoads`]).
+    fn tool_loads(&mut self) -> Result<ToolLoads, StepError> {
+        let re = self.physics.re_over_l0 * self.l0;
+        let [_, c_g, c_l] = self.step.lattice_constants();
+        let t = self.time();
+        let origin = self.motion().origin(t);
+        let axis = self.motion().axis().into_inner();
+        let vol = self.particle_volume();
+        let list = self.step.neighbor_list(&self.particles.position)?;
+        let p = &self.particles;
+        let ctx_l = OperatorContext::new(&p.position, list, InverseDistance, re, c_l)?;
+        let ctx_g = OperatorContext::new(&p.position, list, InverseDistance, re, c_g)?;
+        let visc = VariableCoefficientLaplacian {
+            coefficient: &self.eta,
+        };
+        let grad = MinimumValue(StandardGradient);
+        let is_tool = &self.is_tool;
+        let per_particle: Vec<(Vector3<f64>, f64, f64)> = (0..p.len())
+            .into_par_iter()
+            .map_init(
+                || (Vec::new(), Vec::new()),
+                |(a, g), i| {
+                    if p.kind[i] != ParticleKind::Fluid
+                        || !list.neighbors(i).iter().any(|&j| is_tool[j as usize])
+                    {
+                        return (Vector3::zeros(), 0.0, 0.0);
+                    }
+                    LaplacianScheme::<D>::row_coefficients(&visc, &ctx_l, i, a);
+                    grad.row_weights(&ctx_g, i, g);
+                    let hat = grad.reference_value(&ctx_g, i, &p.pressure);
+                    let (mut f, mut m, mut w) = (Vector3::zeros(), 0.0, 0.0);
+                    for ((&j, &aij), gij) in list.neighbors(i).iter().zip(a.iter()).zip(g.iter()) {
+                        let j = j as usize;
+                        if !is_tool[j] {
+                            continue;
+                        }
+                        let fij = lift(
+                            &((p.velocity[j] - p.velocity[i]) * (aij * vol)
+                                - gij * ((p.pressure[j] - hat) * vol)),
+                        );
+                        f += fij;
+                        m += (lift(&p.position[j]) - origin).cross(&fij).dot(&axis);
+                        w += fij.dot(&lift(&p.velocity[j]));
+                    }
+                    (f, m, w)
+                },
+            )
+            .collect();
+        Ok(per_particle
+            .iter()
+            .fold(ToolLoads::default(), |acc, (f, m, w)| ToolLoads {
+                force: acc.force + f,
+                torque: acc.torque + m,
+                power: acc.power + w,
+            }))
+    }
+}
