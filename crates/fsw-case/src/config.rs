@@ -31,9 +31,10 @@
 use crate::error::FswError;
 use crate::motion::{ThreadDirection, ToolMotion};
 use crate::scene::PlateSpec;
-use crate::simulation::{FswPhysics, SolverChoice};
+use crate::simulation::{FswPhysics, FswPressureSource, SolverChoice};
 use crate::tool::{ConicalProbe, CylindricalProbe, FlatShoulder, Tool, ToolShape};
 use mps_solvers::heat::TimeScheme;
+use mps_solvers::{MixedSource, NumberDensitySource};
 use nalgebra::Vector3;
 use serde::Deserialize;
 
@@ -184,6 +185,16 @@ impl From<SolverName> for SolverChoice {
     }
 }
 
+/// A PPE source name in a scene file.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum PressureSourceName {
+    /// Velocity divergence + weak density term (Tanaka & Masunaga).
+    Mixed,
+    /// Number density (Koshizuka & Oka).
+    NumberDensity,
+}
+
 /// A heat time-scheme name in a scene file.
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
@@ -219,6 +230,11 @@ pub struct PhysicsConfig {
     pub viscous_solver: Option<SolverName>,
     /// Viscous relative tolerance (default 1e-6).
     pub viscous_tolerance: Option<f64>,
+    /// PPE source: `"mixed"` (default; velocity divergence + `gamma` density term) or
+    /// `"number_density"`.
+    pub pressure_source: Option<PressureSourceName>,
+    /// Relaxation `gamma` of the source's density term (default 0.01 mixed, 1 number density).
+    pub pressure_relaxation: Option<f64>,
     /// Pressure solver (default `"pcg_ic0"`).
     pub pressure_solver: Option<SolverName>,
     /// Pressure relative tolerance (default 1e-6).
@@ -283,6 +299,27 @@ impl PhysicsConfig {
                 self.viscous_tolerance,
                 d.viscous_tolerance,
             )?,
+            pressure_source: {
+                let gamma = |default: f64| {
+                    nonneg(
+                        "physics.pressure_relaxation",
+                        self.pressure_relaxation,
+                        default,
+                    )
+                };
+                match self.pressure_source {
+                    None | Some(PressureSourceName::Mixed) => {
+                        FswPressureSource::Mixed(MixedSource {
+                            relaxation: gamma(0.01)?,
+                        })
+                    }
+                    Some(PressureSourceName::NumberDensity) => {
+                        FswPressureSource::NumberDensity(NumberDensitySource {
+                            relaxation: gamma(1.0)?,
+                        })
+                    }
+                }
+            },
             pressure_solver: self.pressure_solver.map_or(d.pressure_solver, Into::into),
             pressure_tolerance: tol(
                 "physics.pressure_tolerance",

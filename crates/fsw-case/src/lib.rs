@@ -26,7 +26,7 @@ pub use scene::{
     build_plan_view, build_scene, joint_side, JointSide, ParticleRole, PlateSpec, Scene,
 };
 pub use simulation::{
-    EnergyTotals, FswMaterials, FswPhysics, FswSimulation, FswStepReport, RunError, SolverChoice,
-    ToolKinematics, ToolLoads,
+    Disc, EnergyTotals, FswMaterials, FswPhysics, FswPressureSource, FswSimulation, FswStepReport,
+    RunError, SolverChoice, SurfaceDistance, ToolKinematics, ToolLoads,
 };
 pub use tool::{ConicalProbe, CylindricalProbe, FlatShoulder, Tool, ToolPart, ToolShape};

@@ -18,14 +18,14 @@ use crate::output::{
     TimeSeries,
 };
 use crate::scene::{build_plan_view, build_scene, ParticleRole};
-use crate::simulation::{lift, FswMaterials, FswSimulation, FswStepReport, RunError};
-use crate::tool::ToolShape;
+use crate::simulation::{lift, Disc, FswMaterials, FswSimulation, FswStepReport, RunError};
+use crate::tool::{Tool, ToolShape};
 use nalgebra::Vector3;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Columns of `series.csv` (SI units; 2-D figures are per metre of depth).
-pub const SERIES_COLUMNS: [&str; 15] = [
+pub const SERIES_COLUMNS: [&str; 17] = [
     "time_s",
     "peak_temperature_K",
     "mean_temperature_under_shoulder_K",
@@ -33,6 +33,8 @@ pub const SERIES_COLUMNS: [&str; 15] = [
     "tool_torque_N_m",
     "omega_times_torque_W",
     "mechanical_power_W",
+    "pair_torque_N_m",
+    "traverse_force_N",
     "viscous_dissipation_W",
     "plastic_heat_W",
     "total_plastic_heat_J",
@@ -172,9 +174,14 @@ pub fn run_scene(
         SceneKind::Volume => {
             let support = scene.tool.shoulder.radius() + scene.plate.thickness;
             let particles = build_scene(&scene.plate, &scene.tool, &scene.motion, support)?;
+            let tool = Box::new(Tool {
+                shoulder: scene.tool.shoulder,
+                probe: scene.tool.probe,
+            });
             let sim = FswSimulation::<3>::new(
                 particles,
                 scene.motion,
+                tool,
                 l0,
                 scene.dt,
                 materials,
@@ -189,8 +196,15 @@ pub fn run_scene(
             motion.start.z = 0.0;
             let radius = scene.tool.probe.radius_at(0.0);
             let particles = build_plan_view(&scene.plate, radius, &motion, radius)?;
-            let sim =
-                FswSimulation::<2>::new(particles, motion, l0, scene.dt, materials, scene.physics)?;
+            let sim = FswSimulation::<2>::new(
+                particles,
+                motion,
+                Box::new(Disc { radius }),
+                l0,
+                scene.dt,
+                materials,
+                scene.physics,
+            )?;
             drive(sim, scene, out_dir, progress)
         }
     }
@@ -242,6 +256,8 @@ fn drive<const D: usize>(
                 r.loads.torque,
                 omega * r.loads.torque,
                 r.loads.power,
+                r.loads.pair_torque,
+                r.loads.force.x,
                 r.dissipation,
                 r.plastic_heat,
                 sim.totals().plastic_heat,
@@ -442,7 +458,10 @@ fn write_series_plot(
         },
         Panel {
             title: format!("tool torque (N m{per})"),
-            series: vec![line("tool_torque_N_m", "M")],
+            series: vec![
+                line("tool_torque_N_m", "M (surface traction)"),
+                line("pair_torque_N_m", "M (pair terms)"),
+            ],
         },
         Panel {
             title: format!("power (W{per})"),

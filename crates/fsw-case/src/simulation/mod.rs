@@ -6,7 +6,8 @@
 //!
 //! 1. the viscous prediction, pressure Poisson equation and correction of
 //!    [`SemiImplicitStep`] with [`ImplicitViscosity`] at the per-particle dynamic viscosity
-//!    `eta_i^k` (harmonic-mean coupling), the PPE with the number-density source and the
+//!    `eta_i^k` (harmonic-mean coupling), the PPE with the source of
+//!    [`FswPressureSource`] (default mixed) and the
 //!    material's compressibility `1/K` on the diagonal, the [`MinimumValue`] pressure
 //!    gradient; the tool particles are walls with the prescribed velocity of
 //!    [`ToolKinematics`] (rigid motion plus the thread velocity on the probe's lateral face)
@@ -18,7 +19,8 @@
 //!    and walls alike, so the wall coupling `eta_ij` is the harmonic mean of two evaluations
 //!    of the same law);
 //! 3. heat (when on): the plastic heat `Q_i = 0.9 * 3 eta_i epsdot_i^2` (`= 0.9 sigma epsdot`)
-//!    on workpiece particles, conduction with the harmonic-mean conductivity between all
+//!    on workpiece particles and, at half weight, on the first wall layer (see *Interface*
+//!    below), conduction with the harmonic-mean conductivity between all
 //!    particles (tool and workpiece), air convection `h (T - T_inf) / l0` on particles the step
 //!    marks as free surface (number density below `beta n0`), an optional backing-plate
 //!    coefficient on the plate's bottom layer ([`HeatSolver`]);
@@ -26,12 +28,27 @@
 //!    the tool exerts on the workpiece from the same pair terms the step uses, the viscous
 //!    dissipation `sum_i 3 eta_i epsdot_i^2 V`, the heat into the tool and to the air.
 //!
+//! # Interface
+//!
+//! With wall particles at their prescribed velocity, no-slip holds on the **first wall layer**
+//! (the convention the channel validation of `mps-solvers` confirms, and the circular-Couette
+//! check of this crate: the profile matches the analytic one with the walls' radii there). The
+//! flow domain therefore reaches half a cell into the walls. The dissipation
+//! `3 eta epsdot^2` (and the plastic heat from it) of that half cell is counted on the first
+//! wall layer: particles of the tool or the plate's edge within `1.5 l0` of a workpiece particle
+//! carry half their cell's `3 eta epsdot^2 V`. Heat generated there enters the tool (or edge)
+//! particle, as contact heating does. Without it the dissipation misses about
+//! `l0 / (2 R)` of the shear layer next to a probe of radius `R` (5 % in the check), and
+//! `omega M` would not balance it.
+//!
 //! Everything is deterministic for any thread count: per-particle values are computed by one
 //! task each and sums run sequentially in particle order.
 
 pub mod kinematics;
+pub mod surface;
 
 pub use kinematics::{lift, project, ToolKinematics};
+pub use surface::{Disc, SurfaceDistance};
 
 use crate::error::FswError;
 use crate::motion::ToolMotion;
@@ -45,8 +62,9 @@ use mps_solvers::heat::TimeScheme;
 use mps_solvers::heat::{HeatError, HeatSettings, HeatSolver, HeatStats, ThermalParticles};
 use mps_solvers::linear::{DirectCholesky, LinearSolver, Pcg, SolverSettings};
 use mps_solvers::{
-    ImplicitViscosity, NumberDensitySource, ParticleKind, Particles, SemiImplicitStep, StepConfig,
-    StepError, StepReport, TimeStepControl, ViscousSolver, WallMotion,
+    ImplicitViscosity, MixedSource, NumberDensitySource, ParticleKind, Particles, PressureSource,
+    SemiImplicitStep, SourceInput, StepConfig, StepError, StepReport, TimeStepControl,
+    ViscousSolver, WallMotion,
 };
 use nalgebra::{SMatrix, SVector, Vector3};
 use rayon::prelude::*;
@@ -80,6 +98,52 @@ impl SolverChoice {
     }
 }
 
+/// The PPE source of an FSW run (SPEC §3.1 step 3).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FswPressureSource {
+    /// Number-density source (Koshizuka & Oka), `b = -gamma (rho/dt^2)(n* - n0)/n0`.
+    NumberDensity(NumberDensitySource),
+    /// Velocity divergence plus a weak density term (Tanaka & Masunaga 2010),
+    /// `b = (rho/dt) div u* - gamma (rho/dt^2)(n* - n0)/n0`. The default: the number-density
+    /// deficit of the layer below a free surface (0.35 % at `r_e = 2.1 l0` in 3-D) does not
+    /// drive a flow, as it does with the density source (a clamped plate at rest sinks at
+    /// 2.6 mm/s with it at `l0` = 1 mm, `eta` = 1e3 Pa s).
+    Mixed(MixedSource),
+}
+
+impl Default for FswPressureSource {
+    fn default() -> Self {
+        Self::Mixed(MixedSource::default())
+    }
+}
+
+impl PressureSource for FswPressureSource {
+    fn needs_divergence(&self) -> bool {
+        match self {
+            Self::NumberDensity(s) => s.needs_divergence(),
+            Self::Mixed(s) => s.needs_divergence(),
+        }
+    }
+    fn source(&self, i: usize, input: &SourceInput<'_>) -> f64 {
+        match self {
+            Self::NumberDensity(s) => s.source(i, input),
+            Self::Mixed(s) => s.source(i, input),
+        }
+    }
+    fn name(&self) -> &'static str {
+        match self {
+            Self::NumberDensity(s) => s.name(),
+            Self::Mixed(s) => s.name(),
+        }
+    }
+    fn validate(&self) -> Result<(), StepError> {
+        match self {
+            Self::NumberDensity(s) => s.validate(),
+            Self::Mixed(s) => s.validate(),
+        }
+    }
+}
+
 /// Physics switches and numerical parameters of an FSW run (SI units).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FswPhysics {
@@ -106,6 +170,8 @@ pub struct FswPhysics {
     pub viscous_solver: SolverChoice,
     /// Relative tolerance of the viscous solve.
     pub viscous_tolerance: f64,
+    /// Source of the pressure Poisson equation. Default: mixed, `gamma = 0.01`.
+    pub pressure_source: FswPressureSource,
     /// Solver of the pressure Poisson equation.
     pub pressure_solver: SolverChoice,
     /// Relative tolerance of the pressure solve.
@@ -126,6 +192,7 @@ impl Default for FswPhysics {
             re_over_l0: 2.1,
             viscous_solver: SolverChoice::PcgIc0,
             viscous_tolerance: 1e-6,
+            pressure_source: FswPressureSource::default(),
             pressure_solver: SolverChoice::PcgIc0,
             pressure_tolerance: 1e-6,
             gravity: 9.81,
@@ -213,25 +280,46 @@ pub enum RunError {
     Output(#[from] crate::output::OutputError),
 }
 
-/// Loads the tool exerts on the workpiece during one step, from the pair terms of the viscous
-/// and pressure operators between workpiece particles `i` and tool particles `j`
-/// (`V = l0^D`, in 2-D per metre of depth):
+/// Loads the tool exerts on the workpiece, evaluated two ways (`V = l0^D`; 2-D figures are per
+/// metre of depth).
+///
+/// **Stress-based** ([`force`](Self::force), [`torque`](Self::torque), [`power`](Self::power)):
+/// the traction `-sigma nu` on the workpiece's boundary with the tool (`sigma = -P I + 2 eta D`,
+/// `nu` the tool's outward normal), written as a volume average over the shell `0 < d < delta` of workpiece
+/// particles at distance `d` from the tool (weak form with the test function
+/// `phi = 1 - d / delta`, exact for steady Stokes flow, `delta = 2 l0`):
 ///
 /// ```text
-/// f_ij = V [ a_ij (u_j - u_i) - g_ij (P_j - P^_i) ],   a_ij = (2D / (lambda n0)) eta_ij w_ij
-/// F = sum f_ij,   M = a . sum (x_j - o) x f_ij,   P_mech = sum f_ij . u_j
+/// F = -(1/delta) sum_shell V sigma_i nu_i,   M = -(1/delta) sum_shell V (a x (x_i - o)) . sigma_i nu_i,
+/// P_mech = -(1/delta) sum_shell V u_rigid(x_i) . sigma_i nu_i
 /// ```
 ///
-/// with `g_ij` the [`MinimumValue`] gradient weights, `o` the tool origin and `a` its axis.
-/// For a rigid tool `P_mech = F . v + omega M + (thread term)`.
+/// (inertia, `Re << 1` in FSW, and the thread's share of the power are left out).
+///
+/// **Pair-based** ([`pair_force`](Self::pair_force), [`pair_torque`](Self::pair_torque),
+/// [`pair_power`](Self::pair_power)): the sum of the step's own pair terms between workpiece
+/// particles `i` and tool particles `j`,
+/// `f_ij = V [a_ij (u_j - u_i) - g_ij (P_j - P^_i)]` (`a_ij` the viscous Laplacian
+/// coefficients, `g_ij` the pressure-gradient weights), torque `a . sum (x_j - o) x f_ij`, power
+/// `sum f_ij . u_j`. The vector MPS Laplacian does not conserve angular momentum (a rigidly
+/// rotating neighbourhood exerts pair forces `a_ij omega a x r_ij` on each particle that cancel
+/// as forces but not as torques), so this torque misses a large part of the transmitted one in
+/// a rotating flow: `docs/fsw.md` measures both against circular Couette flow.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct ToolLoads {
-    /// Force on the workpiece (N; N/m in 2-D), world frame.
+    /// Force on the workpiece from the surface traction (N; N/m in 2-D), world frame.
     pub force: Vector3<f64>,
-    /// Torque about the tool axis on the workpiece (N m; N in 2-D): what the spindle supplies.
+    /// Torque about the tool axis on the workpiece from the surface traction (N m; N in 2-D):
+    /// what the spindle supplies.
     pub torque: f64,
-    /// Mechanical power delivered to the workpiece `sum f_ij . u_j` (W; W/m in 2-D).
+    /// Mechanical power of the rigid tool motion against the traction (W; W/m in 2-D).
     pub power: f64,
+    /// Force from the step's pair terms (N; N/m in 2-D).
+    pub pair_force: Vector3<f64>,
+    /// Torque from the step's pair terms (N m; N in 2-D).
+    pub pair_torque: f64,
+    /// Power `sum f_ij . u_j` of the step's pair terms (W; W/m in 2-D).
+    pub pair_power: f64,
 }
 
 /// What one coupled step did.
@@ -243,8 +331,12 @@ pub struct FswStepReport {
     pub heat: Option<HeatStats>,
     /// Loads of the tool on the workpiece.
     pub loads: ToolLoads,
-    /// Viscous dissipation `sum_i 3 eta_i epsdot_i^2 V` over workpiece particles (W).
+    /// Viscous dissipation `sum_i s_i 3 eta_i epsdot_i^2 V` (W): workpiece particles
+    /// (`s_i = 1`) and the half cells of the first wall layer (`s_i = 1/2`, see the
+    /// [module docs](self)).
     pub dissipation: f64,
+    /// The first wall layer's share of [`dissipation`](Self::dissipation) (W).
+    pub interface_dissipation: f64,
     /// Plastic heat released `sum_i Q_i V` (W; 0 with heat off).
     pub plastic_heat: f64,
     /// Conduction from the workpiece into the tool `sum_{i tool, j not} a_ij (T_j - T_i) V` (W).
@@ -270,11 +362,14 @@ pub struct EnergyTotals {
     pub heat_to_air: f64,
 }
 
+/// Thickness of the shell of the stress-based tool loads, in `l0`.
+const SHELL_LAYERS: f64 = 2.0;
+
 type Step<const D: usize> = SemiImplicitStep<
     D,
     InverseDistance,
     ImplicitViscosity,
-    NumberDensitySource,
+    FswPressureSource,
     MinimumValue<StandardGradient>,
     Box<dyn LinearSolver + Send>,
     ToolKinematics<D>,
@@ -293,7 +388,9 @@ pub struct FswSimulation<const D: usize> {
     eta: Vec<f64>,
     epsdot: Vec<f64>,
     grad: Vec<SMatrix<f64, D, D>>,
+    share: Vec<f64>,
     heat: Option<HeatSolver>,
+    surface: Box<dyn SurfaceDistance>,
     materials: FswMaterials,
     physics: FswPhysics,
     l0: f64,
@@ -312,7 +409,8 @@ impl<const D: usize> std::fmt::Debug for FswSimulation<D> {
 
 impl<const D: usize> FswSimulation<D> {
     /// A simulation of `scene` (particles at rest, at the ambient temperature) with the tool
-    /// moving by `motion`, spacing `l0` (m), fixed step `dt` (s).
+    /// moving by `motion` (its surface described by `surface`, for the stress-based loads),
+    /// spacing `l0` (m), fixed step `dt` (s).
     ///
     /// # Errors
     /// [`RunError::Setup`] for non-positive `l0`, `dt` or material values, a scene without
@@ -321,6 +419,7 @@ impl<const D: usize> FswSimulation<D> {
     pub fn new(
         scene: Scene<D>,
         motion: ToolMotion,
+        surface: Box<dyn SurfaceDistance>,
         l0: f64,
         dt: f64,
         materials: FswMaterials,
@@ -401,7 +500,7 @@ impl<const D: usize> FswSimulation<D> {
             cfg,
             InverseDistance,
             viscous,
-            NumberDensitySource::default(),
+            physics.pressure_source,
             MinimumValue(StandardGradient),
             physics.pressure_solver.pressure(physics.pressure_tolerance),
             walls,
@@ -434,7 +533,9 @@ impl<const D: usize> FswSimulation<D> {
             eta,
             epsdot: vec![0.0; n],
             grad: vec![SMatrix::zeros(); n],
+            share: vec![0.0; n],
             heat,
+            surface,
             materials,
             physics,
             l0,
@@ -553,6 +654,28 @@ impl<const D: usize> FswSimulation<D> {
         Ok(())
     }
 
+    /// The dissipation share `s_i` of every particle: 1 for workpiece particles, 1/2 for wall
+    /// particles within `1.5 l0` of a workpiece particle (the first wall layer), 0 otherwise.
+    fn update_dissipation_share(&mut self) -> Result<(), StepError> {
+        let limit2 = (1.5 * self.l0).powi(2);
+        let list = self.step.neighbor_list(&self.particles.position)?;
+        let p = &self.particles;
+        self.share.par_iter_mut().enumerate().for_each(|(i, s)| {
+            *s = if p.kind[i] == ParticleKind::Fluid {
+                1.0
+            } else if list.neighbors(i).iter().any(|&j| {
+                let j = j as usize;
+                p.kind[j] == ParticleKind::Fluid
+                    && (p.position[j] - p.position[i]).norm_squared() < limit2
+            }) {
+                0.5
+            } else {
+                0.0
+            };
+        });
+        Ok(())
+    }
+
     /// Advances the simulation by one step (see the [module docs](self)). On error the state is
     /// partly updated and should be discarded.
     pub fn step(&mut self) -> Result<FswStepReport, RunError> {
@@ -574,12 +697,16 @@ impl<const D: usize> FswSimulation<D> {
                 .for_each(|(i, ((u, x), _))| *u = walls.velocity(t1, i, x));
         }
         self.update_viscosity().map_err(step_err)?;
+        self.update_dissipation_share().map_err(step_err)?;
         let vol = self.particle_volume();
-        let fluid = |i: usize| self.particles.kind[i] == ParticleKind::Fluid;
-        let dissipation: f64 = (0..self.eta.len())
-            .filter(|&i| fluid(i))
-            .map(|i| 3.0 * self.eta[i] * self.epsdot[i] * self.epsdot[i] * vol)
-            .sum();
+        let (mut dissipation, mut interface_dissipation) = (0.0, 0.0);
+        for i in 0..self.eta.len() {
+            let phi = self.share[i] * 3.0 * self.eta[i] * self.epsdot[i] * self.epsdot[i] * vol;
+            dissipation += phi;
+            if self.particles.kind[i] != ParticleKind::Fluid {
+                interface_dissipation += phi;
+            }
+        }
         let loads = self.tool_loads().map_err(step_err)?;
         let (heat, plastic_heat, heat_into_tool, heat_to_air) = self.heat_step(t0, mps.dt)?;
         let dt = mps.dt;
@@ -594,6 +721,7 @@ impl<const D: usize> FswSimulation<D> {
             heat,
             loads,
             dissipation,
+            interface_dissipation,
             plastic_heat,
             heat_into_tool,
             heat_to_air,
@@ -621,11 +749,7 @@ impl<const D: usize> FswSimulation<D> {
             let th = heat.particles_mut();
             let gen = &self.materials.heat_generation;
             for i in 0..kind.len() {
-                th.source[i] = if kind[i] == ParticleKind::Fluid {
-                    gen.rate_from_viscosity(self.eta[i], self.epsdot[i])
-                } else {
-                    0.0
-                };
+                th.source[i] = self.share[i] * gen.rate_from_viscosity(self.eta[i], self.epsdot[i]);
                 th.convection[i] = if self.bottom[i] {
                     self.physics.backing_h
                 } else if surface.get(i).copied().unwrap_or(false) {
@@ -671,14 +795,18 @@ impl<const D: usize> FswSimulation<D> {
         Ok((Some(stats), plastic, heat_into_tool, to_air))
     }
 
-    /// Force, torque and power of the tool on the workpiece (see [`ToolLoads`]).
+    /// Force, torque and power of the tool on the workpiece, stress- and pair-based (see
+    /// [`ToolLoads`]).
     fn tool_loads(&mut self) -> Result<ToolLoads, StepError> {
         let re = self.physics.re_over_l0 * self.l0;
         let [_, c_g, c_l] = self.step.lattice_constants();
         let t = self.time();
-        let origin = self.motion().origin(t);
-        let axis = self.motion().axis().into_inner();
+        let motion = *self.motion();
+        let origin = motion.origin(t);
+        let axis = motion.axis().into_inner();
         let vol = self.particle_volume();
+        let delta = SHELL_LAYERS * self.l0;
+        let h = 1e-3 * self.l0;
         let list = self.step.neighbor_list(&self.particles.position)?;
         let p = &self.particles;
         let ctx_l = OperatorContext::new(&p.position, list, InverseDistance, re, c_l)?;
@@ -687,21 +815,52 @@ impl<const D: usize> FswSimulation<D> {
             coefficient: &self.eta,
         };
         let grad = MinimumValue(StandardGradient);
-        let is_tool = &self.is_tool;
-        let per_particle: Vec<(Vector3<f64>, f64, f64)> = (0..p.len())
+        let (is_tool, eta, vgrad) = (&self.is_tool, &self.eta, &self.grad);
+        let surface = &*self.surface;
+        let distance = |x: &Vector3<f64>| surface.distance(&motion.to_tool(x, t));
+        let per_particle: Vec<ToolLoads> = (0..p.len())
             .into_par_iter()
             .map_init(
                 || (Vec::new(), Vec::new()),
                 |(a, g), i| {
-                    if p.kind[i] != ParticleKind::Fluid
-                        || !list.neighbors(i).iter().any(|&j| is_tool[j as usize])
-                    {
-                        return (Vector3::zeros(), 0.0, 0.0);
+                    let mut out = ToolLoads::default();
+                    if p.kind[i] != ParticleKind::Fluid {
+                        return out;
+                    }
+                    // Stress-based: the shell 0 < d < delta.
+                    let x = lift(&p.position[i]);
+                    let d = distance(&x);
+                    if d > 0.0 && d < delta {
+                        let mut nu = Vector3::zeros();
+                        for k in 0..D {
+                            let mut e = Vector3::zeros();
+                            e[k] = h;
+                            nu[k] = (distance(&(x + e)) - distance(&(x - e))) / (2.0 * h);
+                        }
+                        if nu.norm() > 0.0 {
+                            let nu = nu.normalize();
+                            let l = &vgrad[i];
+                            let mut sigma = nalgebra::Matrix3::<f64>::zeros();
+                            for r in 0..D {
+                                for c in 0..D {
+                                    sigma[(r, c)] = eta[i] * (l[(r, c)] + l[(c, r)]);
+                                }
+                                sigma[(r, r)] -= p.pressure[i];
+                            }
+                            let traction = -(sigma * nu) * (vol / delta);
+                            let r = x - origin;
+                            out.force = traction;
+                            out.torque = axis.cross(&r).dot(&traction);
+                            out.power = motion.rigid_velocity(&x, t).dot(&traction);
+                        }
+                    }
+                    // Pair-based: the step's own pair terms with tool neighbours.
+                    if !list.neighbors(i).iter().any(|&j| is_tool[j as usize]) {
+                        return out;
                     }
                     LaplacianScheme::<D>::row_coefficients(&visc, &ctx_l, i, a);
                     grad.row_weights(&ctx_g, i, g);
                     let hat = grad.reference_value(&ctx_g, i, &p.pressure);
-                    let (mut f, mut m, mut w) = (Vector3::zeros(), 0.0, 0.0);
                     for ((&j, &aij), gij) in list.neighbors(i).iter().zip(a.iter()).zip(g.iter()) {
                         let j = j as usize;
                         if !is_tool[j] {
@@ -711,20 +870,23 @@ impl<const D: usize> FswSimulation<D> {
                             &((p.velocity[j] - p.velocity[i]) * (aij * vol)
                                 - gij * ((p.pressure[j] - hat) * vol)),
                         );
-                        f += fij;
-                        m += (lift(&p.position[j]) - origin).cross(&fij).dot(&axis);
-                        w += fij.dot(&lift(&p.velocity[j]));
+                        out.pair_force += fij;
+                        out.pair_torque += (lift(&p.position[j]) - origin).cross(&fij).dot(&axis);
+                        out.pair_power += fij.dot(&lift(&p.velocity[j]));
                     }
-                    (f, m, w)
+                    out
                 },
             )
             .collect();
         Ok(per_particle
             .iter()
-            .fold(ToolLoads::default(), |acc, (f, m, w)| ToolLoads {
-                force: acc.force + f,
-                torque: acc.torque + m,
-                power: acc.power + w,
+            .fold(ToolLoads::default(), |acc, l| ToolLoads {
+                force: acc.force + l.force,
+                torque: acc.torque + l.torque,
+                power: acc.power + l.power,
+                pair_force: acc.pair_force + l.pair_force,
+                pair_torque: acc.pair_torque + l.pair_torque,
+                pair_power: acc.pair_power + l.pair_power,
             }))
     }
 }

@@ -1,0 +1,222 @@
+//! Physics checks of the coupled FSW simulation (issue: fsw-case, "Checks"), at reduced
+//! resolution. Each runs the library's `FswSimulation`, the code path of the scenes.
+//!
+//! - rigid rotation: a probe turning inside a fixed circular wall, uniform viscosity, no heat:
+//!   the steady circular-Couette profile `u_theta = A r + B / r` within 3 % (relative L2 over
+//!   the fluid), and the tool torque against `M = 4 pi eta omega R1^2 R2^2 / (R2^2 - R1^2)`;
+//! - energy closure: `omega M` and the viscous dissipation `sum 3 eta epsdot^2 V` agree within
+//!   5 % in that steady flow, and the plastic heat is 0.9 of the dissipation;
+//! - thread: the net axial mass flux along a 3-D probe has the sign the thread direction sets
+//!   and (almost) vanishes with zero pitch.
+
+use mps_fsw::fsw_case::*;
+use mps_fsw::materials::{ConstantViscosity, HeatGeneration};
+use mps_fsw::mps_solvers::heat::TimeScheme;
+use mps_fsw::mps_solvers::ParticleKind;
+use nalgebra::{Vector2, Vector3};
+
+fn uniform_materials(eta: f64, rho: f64) -> FswMaterials {
+    FswMaterials {
+        viscosity: Box::new(ConstantViscosity::new(eta).unwrap()),
+        density: rho,
+        workpiece_thermal: (234.0, rho * 900.0),
+        tool_thermal: (24.0, rho * 460.0),
+        heat_generation: HeatGeneration::default(),
+    }
+}
+
+/// A probe of radius `r1` turning at `omega` inside a fixed ring of radius `r2`, on the
+/// cell-centred lattice of spacing `l0` (particles in `r1 - 3 l0 < r < r2 + 3 l0`).
+fn annulus(r1: f64, r2: f64, l0: f64) -> Scene<2> {
+    let mut scene = Scene::<2>::default();
+    let n = ((r2 + 3.0 * l0) / l0).ceil() as i64;
+    for j in -n..n {
+        for i in -n..n {
+            let x = Vector2::new(i as f64 + 0.5, j as f64 + 0.5) * l0;
+            let r = x.norm();
+            let role = if r < r1 - 3.0 * l0 || r > r2 + 3.0 * l0 {
+                continue;
+            } else if r < r1 {
+                ParticleRole::Tool(ToolPart::Probe)
+            } else if r <= r2 {
+                ParticleRole::Workpiece
+            } else {
+                ParticleRole::Edge
+            };
+            scene.positions.push(x);
+            scene.roles.push(role);
+            scene.sides.push(if x.y >= 0.0 {
+                JointSide::Advancing
+            } else {
+                JointSide::Retreating
+            });
+        }
+    }
+    scene
+}
+
+#[test]
+fn rotating_probe_in_a_fixed_ring_gives_circular_couette_flow_and_closes_the_energy_balance() {
+    let (r1, r2, l0) = (1e-3, 3e-3, 0.1e-3);
+    let (eta, rho) = (5.4, 2700.0);
+    let rpm = 100.0;
+    let omega = rpm * 2.0 * std::f64::consts::PI / 60.0;
+    let motion = ToolMotion::from_paper_units(rpm, 0.0, 0.0, 0.0, Vector3::zeros()).unwrap();
+    let physics = FswPhysics {
+        heat: true,
+        air_h: 0.0,
+        heat_scheme: TimeScheme::BackwardEuler,
+        ..FswPhysics::default()
+    };
+    let dt = 2e-4;
+    let mut sim = FswSimulation::<2>::new(
+        annulus(r1, r2, l0),
+        motion,
+        Box::new(Disc { radius: r1 }),
+        l0,
+        dt,
+        uniform_materials(eta, rho),
+        physics,
+    )
+    .unwrap();
+    // Diffusion time (r2 - r1)^2 / nu = 2 ms: 30 steps of 0.2 ms are 3 of them, and the
+    // slowest mode has decayed by exp(-30).
+    let mut last = None;
+    for _ in 0..30 {
+        last = Some(sim.step().unwrap());
+    }
+    let r = last.unwrap();
+    // No-slip lies on the first wall layer (as in the channel validation of mps-solvers): the
+    // first tool and ring layers of the cell-centred lattice sit half a spacing inside.
+    let (q1, q2) = (r1 - 0.5 * l0, r2 + 0.5 * l0);
+    let (a, b) = (
+        -omega * q1 * q1 / (q2 * q2 - q1 * q1),
+        omega * q1 * q1 * q2 * q2 / (q2 * q2 - q1 * q1),
+    );
+    let p = sim.particles();
+    let (mut num, mut den) = (0.0, 0.0);
+    for i in (0..p.len()).filter(|&i| p.kind[i] == ParticleKind::Fluid) {
+        let x = p.position[i];
+        let rad = x.norm();
+        let tangent = Vector2::new(-x.y, x.x) / rad;
+        let exact = a * rad + b / rad;
+        num += (p.velocity[i].dot(&tangent) - exact).powi(2);
+        den += exact * exact;
+    }
+    let l2 = (num / den).sqrt();
+    let m_exact =
+        4.0 * std::f64::consts::PI * eta * omega * q1 * q1 * q2 * q2 / (q2 * q2 - q1 * q1);
+    let power = omega * r.loads.torque;
+    let closure = (power - r.dissipation).abs() / power;
+    eprintln!(
+        "circular Couette, l0 = (r2 - r1)/20: L2 {l2:.4}, torque {:.4e} vs {m_exact:.4e} N m/m ({:+.2} %), \
+         omega M {power:.4e} W/m, dissipation {:.4e} W/m (closure {:.2} %), mechanical power {:.4e}; \
+         pair-term torque {:.4e} ({:+.2} %)",
+        r.loads.torque,
+        100.0 * (r.loads.torque / m_exact - 1.0),
+        r.dissipation,
+        100.0 * closure,
+        r.loads.power,
+        r.loads.pair_torque,
+        100.0 * (r.loads.pair_torque / m_exact - 1.0),
+    );
+    assert!(l2 < 0.03, "relative L2 {l2}");
+    assert!(
+        closure < 0.05,
+        "omega M {power} vs dissipation {}",
+        r.dissipation
+    );
+    assert!((r.loads.torque / m_exact - 1.0).abs() < 0.1);
+    // Pure rotation: the mechanical power is omega M (no traverse, no thread).
+    assert!((r.loads.power - power).abs() < 1e-9 * power);
+    // The pair-term torque misses much of it: the vector MPS Laplacian does not conserve
+    // angular momentum (documented in ToolLoads and docs/fsw.md).
+    assert!(r.loads.pair_torque < 0.7 * m_exact);
+    // The first wall layer's half cells carry a few per cent of it.
+    assert!(r.interface_dissipation > 0.0 && r.interface_dissipation < 0.1 * r.dissipation);
+    // 90 % of the dissipation is released as heat.
+    assert!((r.plastic_heat - 0.9 * r.dissipation).abs() < 1e-9 * r.dissipation);
+}
+
+/// Net axial mass flux (kg/s) of workpiece particles next to the probe's lateral face, along
+/// the tool axis, after a few steps of a 3-D tool turning in a uniform-viscosity plate.
+fn axial_flux(pitch_mm: f64, direction: ThreadDirection) -> f64 {
+    let l0 = 1e-3;
+    let plate = PlateSpec {
+        length: 16e-3,
+        width: 16e-3,
+        thickness: 8e-3,
+        spacing: l0,
+        edge_layers: 2,
+    };
+    let tool = Tool {
+        shoulder: FlatShoulder::new(4e-3, 2e-3).unwrap(),
+        probe: CylindricalProbe::new(2e-3, 4e-3).unwrap(),
+    };
+    let mut motion = ToolMotion::from_paper_units(
+        std::env::var("DBG_RPM")
+            .map(|v| v.parse().unwrap())
+            .unwrap_or(500.0),
+        0.0,
+        0.0,
+        pitch_mm,
+        Vector3::new(8e-3, 8e-3, 8e-3),
+    )
+    .unwrap();
+    motion.thread_direction = direction;
+    let scene = build_scene(&plate, &tool, &motion, 10e-3).unwrap();
+    let physics = FswPhysics {
+        heat: false,
+        gravity: 0.0,
+        ..FswPhysics::default()
+    };
+    let rho = 2700.0;
+    let mut sim = FswSimulation::<3>::new(
+        scene,
+        motion,
+        Box::new(tool),
+        l0,
+        1e-4,
+        uniform_materials(1e3, rho),
+        physics,
+    )
+    .unwrap();
+    for _ in 0..5 {
+        let r = sim.step().unwrap();
+        let p = sim.particles();
+        let (mut up, mut n) = (0.0, 0);
+        for i in (0..p.len()).filter(|&i| p.kind[i] == ParticleKind::Fluid) {
+            up += p.velocity[i].z;
+            n += 1;
+        }
+        eprintln!("DBG pitch {pitch_mm} t {:.4} mean uz all fluid {:.3e} umax {:.3e} ppe {} surf {} P range {:.3e}..{:.3e}", r.mps.time, up / n as f64, r.mps.max_speed, r.mps.pressure.iterations, r.mps.pressure.surface,
+          p.pressure.iter().cloned().fold(f64::MAX, f64::min), p.pressure.iter().cloned().fold(f64::MIN, f64::max));
+    }
+    let axis = motion.axis().into_inner();
+    let p = sim.particles();
+    let vol = l0.powi(3);
+    let t = sim.time();
+    let (flux, length) = (0..p.len())
+        .filter(|&i| p.kind[i] == ParticleKind::Fluid)
+        .filter_map(|i| {
+            let local = motion.to_tool(&p.position[i], t);
+            let r = local.x.hypot(local.y);
+            (r < 2e-3 + 2.0 * l0 && (-4e-3..0.0).contains(&local.z))
+                .then(|| rho * vol * p.velocity[i].dot(&axis))
+        })
+        .fold((0.0, 4e-3), |(f, l), m| (f + m, l));
+    flux / length
+}
+
+#[test]
+fn thread_drives_axial_flow_with_the_sign_of_its_direction() {
+    let tip = axial_flux(0.7, ThreadDirection::TowardTip);
+    let shoulder = axial_flux(0.7, ThreadDirection::TowardShoulder);
+    let none = axial_flux(0.0, ThreadDirection::TowardTip);
+    eprintln!(
+        "axial mass flux along the probe: toward tip {tip:.3e}, toward shoulder {shoulder:.3e}, no pitch {none:.3e} kg/s"
+    );
+    assert!(tip < 0.0, "{tip}");
+    assert!(shoulder > 0.0, "{shoulder}");
+    assert!(none.abs() < 0.05 * tip.abs().min(shoulder.abs()), "{none}");
+}
