@@ -605,4 +605,43 @@ mod tests {
         let e = err(&with("rotation_rpm = 500.0", "rotation_rpm = \"fast\""));
         assert!(e.contains("rotation_rpm"), "{e}");
     }
+
+    #[test]
+    fn optional_sections_resolve_with_defaults_and_name_bad_keys() {
+        let s = SceneConfig::parse(PAPER, "m")
+            .unwrap()
+            .validate("m")
+            .unwrap();
+        assert_eq!(s.kind, SceneKind::Volume);
+        assert_eq!(s.physics, FswPhysics::default());
+        let text = format!(
+            "{PAPER}\n[physics]\nheat = false\nviscous_solver = \"pcg_jacobi\"\npressure_source = \"number_density\"\nbacking_h_w_m2k = 1000.0\n"
+        );
+        let s = SceneConfig::parse(&text, "m")
+            .unwrap()
+            .validate("m")
+            .unwrap();
+        assert!(!s.physics.heat);
+        assert_eq!(s.physics.viscous_solver, SolverChoice::PcgJacobi);
+        assert_eq!(s.physics.backing_h, 1000.0);
+        assert!(matches!(
+            s.physics.pressure_source,
+            FswPressureSource::NumberDensity(NumberDensitySource { relaxation }) if relaxation == 1.0
+        ));
+        let e = err(&format!("{PAPER}\n[physics]\nheat_source = 1.0\n"));
+        assert!(e.contains("heat_source"), "{e}");
+        let e = err(&format!("{PAPER}\n[physics]\nre_over_l0 = 10.0\n"));
+        assert!(e.contains("re_over_l0"), "{e}");
+        let e = err(&format!("{PAPER}\n[physics]\nviscous_tolerance = 2.0\n"));
+        assert!(e.contains("viscous_tolerance"), "{e}");
+        let plan = format!("[scene]\nkind = \"plan_view\"\n{PAPER}");
+        let e = err(&plan);
+        assert!(e.contains("tilt_deg"), "{e}");
+        let s = SceneConfig::parse(&plan.replace("tilt_deg = 3.0", "tilt_deg = 0.0"), "p")
+            .unwrap()
+            .validate("p")
+            .unwrap();
+        assert_eq!(s.kind, SceneKind::PlanView);
+        assert_eq!(s.motion.start.z, 0.0);
+    }
 }
