@@ -11,7 +11,7 @@ pub mod vtu;
 pub use atomic::{temporary_sibling, write_atomic};
 pub use section::{render_section, SectionImage, SectionPlane};
 pub use series::TimeSeries;
-pub use vtu::{ParticleFrame, PvdIndex};
+pub use vtu::{read_frame, FrameData, ParticleFrame, PvdIndex};
 
 /// Output failures.
 #[derive(Debug, thiserror::Error)]
@@ -30,6 +30,14 @@ pub enum OutputError {
         /// Output file.
         path: String,
         /// Backend message.
+        message: String,
+    },
+    /// A file read back is not in the expected layout.
+    #[error("could not read {path}: {message}")]
+    Parse {
+        /// The file.
+        path: String,
+        /// What is wrong.
         message: String,
     },
     /// A chart without any finite data point to plot.

@@ -214,6 +214,119 @@ impl PvdIndex {
     }
 }
 
+/// A particle frame read back from a `.vtu` file written by [`ParticleFrame`] (for
+/// post-processing): every point array as `f64` values, `components` per point.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FrameData {
+    /// Number of points.
+    pub points: usize,
+    /// `(name, components, values)` of every array, the positions as `"Points"` (3 components).
+    pub arrays: Vec<(String, usize, Vec<f64>)>,
+}
+
+impl FrameData {
+    /// The values of array `name` (`components` per point), if present.
+    pub fn array(&self, name: &str) -> Option<(usize, &[f64])> {
+        self.arrays
+            .iter()
+            .find(|(n, _, _)| n == name)
+            .map(|(_, c, v)| (*c, v.as_slice()))
+    }
+
+    /// The 3-vector array `name` (positions: `"Points"`), one per point.
+    pub fn vectors(&self, name: &str) -> Option<Vec<nalgebra::Vector3<f64>>> {
+        let (c, v) = self.array(name)?;
+        (c == 3).then(|| {
+            v.chunks_exact(3)
+                .map(|w| nalgebra::Vector3::new(w[0], w[1], w[2]))
+                .collect()
+        })
+    }
+}
+
+/// Reads a `.vtu` file in the layout [`ParticleFrame`] writes (raw appended data, UInt64
+/// headers, Float64 / Int32 / Int64 / UInt8 arrays).
+///
+/// # Errors
+/// [`OutputError::Io`] when the file cannot be read, [`OutputError::Parse`] when it is not in
+/// that layout.
+pub fn read_frame(path: &Path) -> Result<FrameData, OutputError> {
+    let name = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|source| OutputError::Io {
+        path: name.clone(),
+        source,
+    })?;
+    let bad = |what: &str| OutputError::Parse {
+        path: name.clone(),
+        message: what.to_string(),
+    };
+    let marker = b"<AppendedData encoding=\"raw\">";
+    let at = bytes
+        .windows(marker.len())
+        .position(|w| w == marker)
+        .ok_or_else(|| bad("no raw AppendedData section"))?;
+    let underscore = bytes[at..]
+        .iter()
+        .position(|&b| b == b'_')
+        .ok_or_else(|| bad("no '_' opening the appended data"))?
+        + at
+        + 1;
+    let header = String::from_utf8_lossy(&bytes[..at]);
+    let attr = |line: &str, key: &str| -> Option<String> {
+        let k = format!("{key}=\"");
+        let s = line.find(&k)? + k.len();
+        let e = line[s..].find('"')? + s;
+        Some(line[s..e].to_string())
+    };
+    let mut frame = FrameData::default();
+    for line in header.lines() {
+        if let Some(n) = attr(line, "NumberOfPoints") {
+            frame.points = n.parse().map_err(|_| bad("NumberOfPoints"))?;
+        }
+        if !line.trim_start().starts_with("<DataArray") {
+            continue;
+        }
+        let (Some(ty), Some(arr), Some(comps), Some(off)) = (
+            attr(line, "type"),
+            attr(line, "Name"),
+            attr(line, "NumberOfComponents"),
+            attr(line, "offset"),
+        ) else {
+            return Err(bad(
+                "DataArray without type, Name, NumberOfComponents or offset",
+            ));
+        };
+        let comps: usize = comps.parse().map_err(|_| bad("NumberOfComponents"))?;
+        let off: usize = off.parse().map_err(|_| bad("offset"))?;
+        let start = underscore + off;
+        let len_bytes = bytes
+            .get(start..start + 8)
+            .ok_or_else(|| bad("array header beyond the end of the file"))?;
+        let len = u64::from_le_bytes(len_bytes.try_into().map_err(|_| bad("header"))?) as usize;
+        let data = bytes
+            .get(start + 8..start + 8 + len)
+            .ok_or_else(|| bad("array data beyond the end of the file"))?;
+        let values: Vec<f64> = match ty.as_str() {
+            "Float64" => data
+                .chunks_exact(8)
+                .map(|c| f64::from_le_bytes(c.try_into().unwrap_or([0; 8])))
+                .collect(),
+            "Int64" => data
+                .chunks_exact(8)
+                .map(|c| i64::from_le_bytes(c.try_into().unwrap_or([0; 8])) as f64)
+                .collect(),
+            "Int32" => data
+                .chunks_exact(4)
+                .map(|c| i32::from_le_bytes(c.try_into().unwrap_or([0; 4])) as f64)
+                .collect(),
+            "UInt8" => data.iter().map(|&b| b as f64).collect(),
+            other => return Err(bad(&format!("unsupported array type {other}"))),
+        };
+        frame.arrays.push((arr, comps, values));
+    }
+    Ok(frame)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -242,6 +355,16 @@ mod tests {
         let t0 = f64::from_le_bytes(bytes[start + 8..start + 16].try_into().unwrap());
         assert_eq!(t0, 300.0);
         assert!(ParticleFrame::new(&pos).scalar("bad", &[1.0]).is_err());
+        // and back
+        let path = std::env::temp_dir().join(format!("fsw-vtu-{}.vtu", std::process::id()));
+        frame.write(&path).unwrap();
+        let back = read_frame(&path).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        assert_eq!(back.points, 2);
+        assert_eq!(back.array("temperature_K").unwrap(), (1, &t[..]));
+        assert_eq!(back.array("kind").unwrap().1, &[0.0, 2.0]);
+        let pts = back.vectors("Points").unwrap();
+        assert_eq!(pts[1], nalgebra::Vector3::new(3.0, 4.0, 0.0));
     }
 
     #[test]

@@ -1,0 +1,440 @@
+//! The comparison of the paper's two models (issue: fsw-case, "the paper's comparison"): reads
+//! the run directories of `scenes/model1_cylindrical.toml` and `scenes/model2_conical.toml`,
+//! measures the flow and temperature the paper discusses, and writes `docs/fsw.md` (with
+//! `examples/fsw_report_head.md` in front) and the pictures into `docs/fsw/`.
+//!
+//! ```sh
+//! cargo run --release -- run scenes/model1_cylindrical.toml --out out/model1
+//! cargo run --release -- run scenes/model2_conical.toml --out out/model2
+//! cargo run --release --example fsw_report -- out/model1 out/model2
+//! ```
+//!
+//! Measures, on the workpiece particles of the last frames (tool frame: `r` from the axis, `z`
+//! along it, 0 at the shoulder face, negative into the plate; velocities relative to the
+//! traversing tool origin):
+//! - the meridional (r, z) flow below the shoulder, azimuthally averaged on 0.5 mm bins: the
+//!   circulation `Gamma = closed integral of (u_r dr + u_z dz)` around the rectangle
+//!   `R_p + 0.5 mm <= r <= R_s - 0.5 mm`, `-L + 0.5 mm <= z <= -0.5 mm` (counter-clockwise in
+//!   the (r, z) plane: positive = up at the outer edge, in toward the axis under the shoulder,
+//!   down along the probe), the mean `u_z` next to the probe and under the outer shoulder, and
+//!   the RMS meridional speed against the RMS circumferential one;
+//! - the mean temperature below the probe tip (`-L - 1 mm <= z <= -L`, `r <= 2 mm`), next to the
+//!   probe and under the shoulder.
+
+use mps_fsw::fsw_case::output::read_frame;
+use mps_fsw::fsw_case::{SceneConfig, ToolShape, ValidatedScene};
+use nalgebra::Vector3;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+const MM: f64 = 1e-3;
+
+/// Flow and temperature measures of one frame.
+#[derive(Debug, Clone, Copy, Default)]
+struct Measures {
+    time: f64,
+    circulation: f64,
+    uz_near_probe: f64,
+    uz_outer: f64,
+    meridional_rms: f64,
+    circumferential_rms: f64,
+    t_tip: f64,
+    t_probe: f64,
+    t_shoulder: f64,
+    max_speed: f64,
+    /// Mean circumferential speed in the top layer (-0.5 mm <= z <= 0) on rings 1 mm wide
+    /// centred at r = 2.5, 3.5, 4.5, 5.5 mm.
+    ring_speed: [f64; 4],
+}
+
+fn mean(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        f64::NAN
+    } else {
+        v.iter().sum::<f64>() / v.len() as f64
+    }
+}
+
+fn measure(
+    frame: &Path,
+    time: f64,
+    scene: &ValidatedScene,
+) -> Result<Measures, Box<dyn std::error::Error>> {
+    let f = read_frame(frame)?;
+    let pos = f.vectors("Points").ok_or("no Points")?;
+    let vel = f.vectors("velocity_m_s").ok_or("no velocity")?;
+    let temp = f.array("temperature_K").ok_or("no temperature")?.1;
+    let kind = f.array("kind").ok_or("no kind")?.1;
+    let m = &scene.motion;
+    let rot = m.orientation(time);
+    let (rs, len) = (scene.tool.shoulder.radius(), -scene.tool.probe.z_range().0);
+    let rp = scene.tool.probe.radius_at(0.0);
+    let bin = 0.5 * MM;
+    let nr = (rs / bin).ceil() as usize + 1;
+    let nz = (len / bin).ceil() as usize + 1;
+    let mut bins = vec![(0.0, 0.0, 0usize); nr * nz];
+    let (mut uz_in, mut uz_out, mut merid, mut circ) = (vec![], vec![], vec![], vec![]);
+    let (mut t_tip, mut t_probe, mut t_sh) = (vec![], vec![], vec![]);
+    let mut max_speed: f64 = 0.0;
+    let mut rings: [Vec<f64>; 4] = Default::default();
+    for i in 0..pos.len() {
+        if kind[i] != 0.0 {
+            continue;
+        }
+        max_speed = max_speed.max(vel[i].norm());
+        let local = m.to_tool(&pos[i], time);
+        let r = local.x.hypot(local.y);
+        let z = local.z;
+        let u = rot.inverse() * (vel[i] - Vector3::x() * m.traverse_speed);
+        if r == 0.0 {
+            continue;
+        }
+        let (ur, ut) = (
+            (local.x * u.x + local.y * u.y) / r,
+            (local.x * u.y - local.y * u.x) / r,
+        );
+        if (-0.5 * MM..=0.0).contains(&z) {
+            let k = ((r / MM) - 2.0).floor();
+            if (0.0..4.0).contains(&k) {
+                rings[k as usize].push(ut);
+            }
+        }
+        if (-len - MM..=-len).contains(&z) && r <= 2.0 * MM {
+            t_tip.push(temp[i]);
+        }
+        if (-len..=0.0).contains(&z) && r <= rs {
+            t_sh.push(temp[i]);
+            merid.push(ur * ur + u.z * u.z);
+            circ.push(ut * ut);
+            if r <= scene.tool.probe.radius_at(z) + MM {
+                uz_in.push(u.z);
+                t_probe.push(temp[i]);
+            } else {
+                uz_out.push(u.z);
+            }
+            let (ir, iz) = ((r / bin) as usize, ((-z) / bin) as usize);
+            if ir < nr && iz < nz {
+                let b = &mut bins[iz * nr + ir];
+                b.0 += ur;
+                b.1 += u.z;
+                b.2 += 1;
+            }
+        }
+    }
+    // Circulation around the rectangle on the bin grid (bin centres).
+    let at = |ir: usize, iz: usize| {
+        let b = bins[iz * nr + ir];
+        if b.2 == 0 {
+            (0.0, 0.0)
+        } else {
+            (b.0 / b.2 as f64, b.1 / b.2 as f64)
+        }
+    };
+    let r0 = ((rp + 0.5 * MM) / bin).round() as usize;
+    let r1 = (((rs - 0.5 * MM) / bin).round() as usize).min(nr - 1);
+    let z0 = 1usize; // z = -0.75 mm (bin centre below the shoulder face)
+    let z1 = ((((len - 0.5 * MM) / bin).round() as usize).min(nz - 1)).max(z0 + 1);
+    let mut gamma = 0.0;
+    // (r, z) plane, counter-clockwise with r to the right and z up: bottom edge (deep, z1)
+    // outward, outer edge upward, top edge (under the shoulder, z0) inward, inner edge downward.
+    for ir in r0..r1 {
+        gamma += at(ir, z1).0 * bin;
+        gamma -= at(ir, z0).0 * bin;
+    }
+    for iz in z0..z1 {
+        // iz grows downward (z = -iz bin): dz = +bin going up
+        gamma += at(r1, iz).1 * bin;
+        gamma -= at(r0, iz).1 * bin;
+    }
+    Ok(Measures {
+        time,
+        circulation: gamma,
+        uz_near_probe: mean(&uz_in),
+        uz_outer: mean(&uz_out),
+        meridional_rms: mean(&merid).sqrt(),
+        circumferential_rms: mean(&circ).sqrt(),
+        t_tip: mean(&t_tip),
+        t_probe: mean(&t_probe),
+        t_shoulder: mean(&t_sh),
+        max_speed,
+        ring_speed: [0, 1, 2, 3].map(|k| mean(&rings[k])),
+    })
+}
+
+/// The run's frames `(time, path)` from its PVD index.
+fn frames(dir: &Path) -> Result<Vec<(f64, PathBuf)>, Box<dyn std::error::Error>> {
+    let pvd = std::fs::read_to_string(dir.join("particles.pvd"))?;
+    let mut out = Vec::new();
+    for line in pvd.lines().filter(|l| l.contains("<DataSet")) {
+        let get = |key: &str| -> Option<String> {
+            let k = format!("{key}=\"");
+            let s = line.find(&k)? + k.len();
+            let e = line[s..].find('"')? + s;
+            Some(line[s..e].to_string())
+        };
+        if let (Some(t), Some(f)) = (get("timestep"), get("file")) {
+            out.push((t.parse()?, dir.join(f)));
+        }
+    }
+    Ok(out)
+}
+
+/// Column `name` of a run's `series.csv`.
+fn column(dir: &Path, name: &str) -> Result<Vec<f64>, Box<dyn std::error::Error>> {
+    let text = std::fs::read_to_string(dir.join("series.csv"))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().ok_or("empty series")?.split(',').collect();
+    let k = header
+        .iter()
+        .position(|h| *h == name)
+        .ok_or(format!("no column {name}"))?;
+    Ok(lines
+        .filter_map(|l| l.split(',').nth(k).and_then(|v| v.parse().ok()))
+        .collect())
+}
+
+struct Model {
+    label: &'static str,
+    dir: PathBuf,
+    scene: ValidatedScene,
+    last: Measures,
+    averaged: Measures,
+    summary: String,
+}
+
+fn load(
+    label: &'static str,
+    dir: &Path,
+    scene_file: &str,
+) -> Result<Model, Box<dyn std::error::Error>> {
+    let scene = SceneConfig::read(Path::new(scene_file))?.validate(scene_file)?;
+    let fr = frames(dir)?;
+    let tail: Vec<&(f64, PathBuf)> = fr.iter().rev().take(5).collect();
+    let mut all = Vec::new();
+    for (t, f) in &tail {
+        all.push(measure(f, *t, &scene)?);
+    }
+    let last = all[0];
+    let avg = |g: fn(&Measures) -> f64| all.iter().map(g).sum::<f64>() / all.len() as f64;
+    let averaged = Measures {
+        time: avg(|m| m.time),
+        circulation: avg(|m| m.circulation),
+        uz_near_probe: avg(|m| m.uz_near_probe),
+        uz_outer: avg(|m| m.uz_outer),
+        meridional_rms: avg(|m| m.meridional_rms),
+        circumferential_rms: avg(|m| m.circumferential_rms),
+        t_tip: avg(|m| m.t_tip),
+        t_probe: avg(|m| m.t_probe),
+        t_shoulder: avg(|m| m.t_shoulder),
+        max_speed: avg(|m| m.max_speed),
+        ring_speed: [0, 1, 2, 3]
+            .map(|k| all.iter().map(|m| m.ring_speed[k]).sum::<f64>() / all.len() as f64),
+    };
+    let summary = std::fs::read_to_string(dir.join("summary.txt")).unwrap_or_default();
+    Ok(Model {
+        label,
+        dir: dir.to_path_buf(),
+        scene,
+        last,
+        averaged,
+        summary,
+    })
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let (d1, d2) = match args.as_slice() {
+        [a, b, ..] => (PathBuf::from(a), PathBuf::from(b)),
+        _ => (PathBuf::from("out/model1"), PathBuf::from("out/model2")),
+    };
+    let models = [
+        load(
+            "Model 1 (cylindrical probe)",
+            &d1,
+            "scenes/model1_cylindrical.toml",
+        )?,
+        load("Model 2 (conical probe)", &d2, "scenes/model2_conical.toml")?,
+    ];
+    let head = include_str!("fsw_report_head.md");
+    let mut md = String::from(head);
+    std::fs::create_dir_all("docs/fsw")?;
+    writeln!(md, "\n## Runs\n")?;
+    for m in &models {
+        writeln!(md, "### {}\n\n```text\n{}```\n", m.label, m.summary)?;
+    }
+    writeln!(md, "## Time series\n")?;
+    writeln!(
+        md,
+        "| quantity | {} | {} |",
+        models[0].label, models[1].label
+    )?;
+    writeln!(md, "|---|---|---|")?;
+    let tail_mean = |dir: &Path, col: &str, from: f64| -> Result<f64, Box<dyn std::error::Error>> {
+        let t = column(dir, "time_s")?;
+        let v = column(dir, col)?;
+        let sel: Vec<f64> = t
+            .iter()
+            .zip(&v)
+            .filter(|(t, _)| **t >= from)
+            .map(|(_, v)| *v)
+            .collect();
+        Ok(mean(&sel))
+    };
+    let last = |dir: &Path, col: &str| -> Result<f64, Box<dyn std::error::Error>> {
+        Ok(column(dir, col)?.last().copied().unwrap_or(f64::NAN))
+    };
+    let rows: [(&str, &str, bool); 9] = [
+        (
+            "peak temperature at the end (K)",
+            "peak_temperature_K",
+            false,
+        ),
+        (
+            "mean temperature under the shoulder at the end (K)",
+            "mean_temperature_under_shoulder_K",
+            false,
+        ),
+        (
+            "tool torque, mean over t >= 0.62 s (N m)",
+            "tool_torque_N_m",
+            true,
+        ),
+        (
+            "omega M, mean over t >= 0.62 s (W)",
+            "omega_times_torque_W",
+            true,
+        ),
+        (
+            "viscous dissipation, mean over t >= 0.62 s (W)",
+            "viscous_dissipation_W",
+            true,
+        ),
+        (
+            "plastic heat, mean over t >= 0.62 s (W)",
+            "plastic_heat_W",
+            true,
+        ),
+        (
+            "heat into the tool, mean over t >= 0.62 s (W)",
+            "heat_into_tool_W",
+            true,
+        ),
+        (
+            "heat to air, mean over t >= 0.62 s (W)",
+            "heat_to_air_W",
+            true,
+        ),
+        (
+            "traverse force on the workpiece, mean over t >= 0.62 s (N)",
+            "traverse_force_N",
+            true,
+        ),
+    ];
+    for (label, col, averaged) in rows {
+        let v: Vec<f64> = models
+            .iter()
+            .map(|m| {
+                if averaged {
+                    tail_mean(&m.dir, col, 0.62)
+                } else {
+                    last(&m.dir, col)
+                }
+            })
+            .collect::<Result<_, _>>()?;
+        writeln!(md, "| {label} | {:.1} | {:.1} |", v[0], v[1])?;
+    }
+    writeln!(md, "\n## The paper's findings, measured\n")?;
+    writeln!(md, "Workpiece particles of the last five frames (t = {:.2} to {:.2} s), tool frame, velocities relative to the traversing tool; definitions in the header of `examples/fsw_report.rs`.\n", models[0].averaged.time - 0.02, models[0].last.time)?;
+    writeln!(
+        md,
+        "| measure | {} | {} |",
+        models[0].label, models[1].label
+    )?;
+    writeln!(md, "|---|---|---|")?;
+    let meas: [(&str, fn(&Measures) -> f64, f64); 8] = [
+        (
+            "meridional circulation Gamma below the shoulder (mm^2/s)",
+            |m| m.circulation,
+            1e6,
+        ),
+        (
+            "mean u_z next to the probe (mm/s; < 0 = down)",
+            |m| m.uz_near_probe,
+            1e3,
+        ),
+        (
+            "mean u_z under the outer shoulder (mm/s)",
+            |m| m.uz_outer,
+            1e3,
+        ),
+        (
+            "RMS meridional speed below the shoulder (mm/s)",
+            |m| m.meridional_rms,
+            1e3,
+        ),
+        (
+            "RMS circumferential speed below the shoulder (mm/s)",
+            |m| m.circumferential_rms,
+            1e3,
+        ),
+        ("mean temperature below the probe tip (K)", |m| m.t_tip, 1.0),
+        ("mean temperature next to the probe (K)", |m| m.t_probe, 1.0),
+        (
+            "mean temperature below the shoulder, probe depth (K)",
+            |m| m.t_shoulder,
+            1.0,
+        ),
+    ];
+    for (label, g, scale) in meas {
+        writeln!(
+            md,
+            "| {label} | {:.2} | {:.2} |",
+            g(&models[0].averaged) * scale,
+            g(&models[1].averaged) * scale
+        )?;
+    }
+    let (a, b) = (&models[0].averaged, &models[1].averaged);
+    writeln!(md, "\n- **Circulating flow below the shoulder**: the meridional circulation is {:.2} mm^2/s with the cylindrical probe and {:.2} mm^2/s with the conical one (ratio {:.2}); the meridional flow is {:.1} % of the circumferential one in Model 1 and {:.1} % in Model 2.", a.circulation * 1e6, b.circulation * 1e6, a.circulation / b.circulation, 100.0 * a.meridional_rms / a.circumferential_rms, 100.0 * b.meridional_rms / b.circumferential_rms)?;
+    writeln!(md, "- **Temperature at the probe tip**: {:.1} K below the cylindrical tip, {:.1} K below the conical one ({:+.1} K).", a.t_tip, b.t_tip, b.t_tip - a.t_tip)?;
+    writeln!(md, "\n## Sanity against SPEC §4\n")?;
+    writeln!(
+        md,
+        "| check | expected | {} | {} |",
+        models[0].label, models[1].label
+    )?;
+    writeln!(md, "|---|---|---|---|")?;
+    let omega = models[0].scene.motion.omega();
+    let rim =
+        models[0].scene.tool.shoulder.radius() * omega + models[0].scene.motion.traverse_speed;
+    writeln!(md, "| largest workpiece speed (m/s) | below the shoulder rim speed R_s omega + v = {rim:.3} | {:.3} | {:.3} |", models[0].last.max_speed, models[1].last.max_speed)?;
+    for (k, r) in [2.5, 3.5, 4.5, 5.5].iter().enumerate() {
+        writeln!(md, "| circumferential speed just below the shoulder at r = {r} mm (m/s) | below r omega = {:.3} (no-slip on the shoulder face: the first layer lags) | {:.3} | {:.3} |", r * MM * omega, models[0].averaged.ring_speed[k], models[1].averaged.ring_speed[k])?;
+    }
+    let peak = |m: &Model| last(&m.dir, "peak_temperature_K");
+    writeln!(md, "| peak temperature at 0.82 s (K) | rising toward the steady 700-770 K (Arbegast-Hartley at 500 rpm, 500 mm/min); not reached in 0.82 s from room temperature | {:.0} | {:.0} |", peak(&models[0])?, peak(&models[1])?)?;
+    for (m, tag) in models.iter().zip(["model1", "model2"]) {
+        for pic in ["temperature", "speed", "series"] {
+            let from = m.dir.join(format!("{pic}.png"));
+            if from.exists() {
+                std::fs::copy(&from, format!("docs/fsw/{tag}_{pic}.png"))?;
+            }
+        }
+    }
+    writeln!(
+        md,
+        "\n## Pictures: vertical section through the tool axis along the weld at t = 0.82 s\n"
+    )?;
+    writeln!(
+        md,
+        "| Model 1 (cylindrical) | Model 2 (conical) |\n|---|---|"
+    )?;
+    for pic in ["temperature", "speed", "series"] {
+        writeln!(
+            md,
+            "| ![](fsw/model1_{pic}.png) | ![](fsw/model2_{pic}.png) |"
+        )?;
+    }
+    mps_fsw::output::write_atomic(Path::new("docs/fsw.md"), md.as_bytes())?;
+    println!("wrote docs/fsw.md");
+    Ok(())
+}
