@@ -29,6 +29,9 @@ use std::path::{Path, PathBuf};
 
 const MM: f64 = 1e-3;
 
+/// A table row: label, the measure, its scale to the printed unit.
+type Row = (&'static str, fn(&Measures) -> f64, f64);
+
 /// Flow and temperature measures of one frame.
 #[derive(Debug, Clone, Copy, Default)]
 struct Measures {
@@ -351,7 +354,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         models[0].label, models[1].label
     )?;
     writeln!(md, "|---|---|---|")?;
-    let meas: [(&str, fn(&Measures) -> f64, f64); 8] = [
+    let meas: [Row; 8] = [
         (
             "meridional circulation Gamma below the shoulder (mm^2/s)",
             |m| m.circulation,

@@ -41,8 +41,8 @@ pub use pressure::{
     PressureSystem, SourceInput, VelocityDivergenceSource,
 };
 pub use step::{
-    Collision, SemiImplicitStep, StaticWalls, StepConfig, StepReport, TimeStepControl, WallMotion,
-    WallVelocity,
+    set_wall_velocities, Collision, SemiImplicitStep, StaticWalls, StepConfig, StepReport,
+    TimeStepControl, WallMotion, WallVelocity,
 };
 pub use surface::{SecondaryCriterion, SurfaceDetection};
 pub use viscous::{

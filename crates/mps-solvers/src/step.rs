@@ -61,6 +61,29 @@ pub trait WallMotion<const D: usize>: Sync {
     }
 }
 
+/// Writes the prescribed velocity at time `t` (s) of every wall and dummy particle of `p`
+/// ([`WallMotion::velocity`], zero for static walls); fluid particles are left alone.
+pub fn set_wall_velocities<const D: usize, M: WallMotion<D>>(
+    walls: &M,
+    t: f64,
+    p: &mut Particles<D>,
+) {
+    let moving = !walls.is_static();
+    p.velocity
+        .par_iter_mut()
+        .zip(p.position.par_iter())
+        .zip(p.kind.par_iter())
+        .enumerate()
+        .filter(|(_, (_, k))| k.is_fixed())
+        .for_each(|(i, ((u, x), _))| {
+            *u = if moving {
+                walls.velocity(t, i, x)
+            } else {
+                SVector::zeros()
+            };
+        });
+}
+
 /// Walls at rest: zero velocity, positions unchanged.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct StaticWalls;
@@ -452,23 +475,7 @@ where
 
         // 1. prescribed velocities.
         let moving = !self.walls.is_static();
-        {
-            let walls = &self.walls;
-            let t = self.time;
-            p.velocity
-                .par_iter_mut()
-                .zip(p.position.par_iter())
-                .zip(p.kind.par_iter())
-                .enumerate()
-                .filter(|(_, (_, k))| k.is_fixed())
-                .for_each(|(i, ((u, x), _))| {
-                    *u = if moving {
-                        walls.velocity(t, i, x)
-                    } else {
-                        SVector::zeros()
-                    };
-                });
-        }
+        set_wall_velocities(&self.walls, self.time, p);
 
         // 2. viscous + body-force prediction at r^k.
         let mut rebuilds = usize::from(self.ensure_list(&p.position)?);

@@ -64,7 +64,7 @@ use mps_solvers::linear::{DirectCholesky, LinearSolver, Pcg, SolverSettings};
 use mps_solvers::{
     ImplicitViscosity, MixedSource, NumberDensitySource, ParticleKind, Particles, PressureSource,
     SemiImplicitStep, SourceInput, StepConfig, StepError, StepReport, TimeStepControl,
-    ViscousSolver, WallMotion,
+    ViscousSolver,
 };
 use nalgebra::{SMatrix, SVector, Vector3};
 use rayon::prelude::*;
@@ -684,18 +684,7 @@ impl<const D: usize> FswSimulation<D> {
         self.step.viscous.set_viscosity(&self.eta);
         let mps = self.step.step(&mut self.particles).map_err(step_err)?;
         // Wall velocities at the new time (for the diagnostics and the outputs).
-        let t1 = self.time();
-        {
-            let walls = &self.step.walls;
-            let p = &mut self.particles;
-            p.velocity
-                .par_iter_mut()
-                .zip(p.position.par_iter())
-                .zip(p.kind.par_iter())
-                .enumerate()
-                .filter(|(_, (_, k))| k.is_fixed())
-                .for_each(|(i, ((u, x), _))| *u = walls.velocity(t1, i, x));
-        }
+        mps_solvers::set_wall_velocities(&self.step.walls, self.time(), &mut self.particles);
         self.update_viscosity().map_err(step_err)?;
         self.update_dissipation_share().map_err(step_err)?;
         let vol = self.particle_volume();
