@@ -346,6 +346,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .collect::<Result<_, _>>()?;
         writeln!(md, "| {label} | {:.1} | {:.1} |", v[0], v[1])?;
     }
+    let ratio: Vec<f64> = models
+        .iter()
+        .map(|m| -> Result<f64, Box<dyn std::error::Error>> {
+            Ok(tail_mean(&m.dir, "viscous_dissipation_W", 0.62)?
+                / tail_mean(&m.dir, "omega_times_torque_W", 0.62)?)
+        })
+        .collect::<Result<_, _>>()?;
+    writeln!(
+        md,
+        "| energy closure: dissipation / omega M over t >= 0.62 s | {:.3} | {:.3} |",
+        ratio[0], ratio[1]
+    )?;
+    writeln!(md, "\nIn the FSW flow the dissipation computed from the corrected-gradient strain rate falls {:.0} % (Model 1) and {:.0} % (Model 2) short of `omega M`, against 2.5 % in the resolved circular-Couette check, so the 5 % closure of the issue holds there but not in these runs. The likely cause, not verified here (it needs a run at a finer spacing): the shear layers under the shoulder and at the probe are one to two spacings thick at `l0 = 0.5 mm`, and the corrected gradient over `r_e = 2.1 l0` smooths their peak, which lowers `epsdot^2` (a convex function) and with it the plastic heat.", 100.0 * (1.0 - ratio[0]), 100.0 * (1.0 - ratio[1]))?;
     writeln!(md, "\n## The paper's findings, measured\n")?;
     writeln!(md, "Workpiece particles of the last five frames (t = {:.2} to {:.2} s), tool frame, velocities relative to the traversing tool; definitions in the header of `examples/fsw_report.rs`.\n", models[0].averaged.time - 0.02, models[0].last.time)?;
     writeln!(

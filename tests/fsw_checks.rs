@@ -153,16 +153,9 @@ fn axial_flux(pitch_mm: f64, direction: ThreadDirection) -> f64 {
         shoulder: FlatShoulder::new(4e-3, 2e-3).unwrap(),
         probe: CylindricalProbe::new(2e-3, 4e-3).unwrap(),
     };
-    let mut motion = ToolMotion::from_paper_units(
-        std::env::var("DBG_RPM")
-            .map(|v| v.parse().unwrap())
-            .unwrap_or(500.0),
-        0.0,
-        0.0,
-        pitch_mm,
-        Vector3::new(8e-3, 8e-3, 8e-3),
-    )
-    .unwrap();
+    let mut motion =
+        ToolMotion::from_paper_units(500.0, 0.0, 0.0, pitch_mm, Vector3::new(8e-3, 8e-3, 8e-3))
+            .unwrap();
     motion.thread_direction = direction;
     let scene = build_scene(&plate, &tool, &motion, 10e-3).unwrap();
     let physics = FswPhysics {
@@ -182,15 +175,7 @@ fn axial_flux(pitch_mm: f64, direction: ThreadDirection) -> f64 {
     )
     .unwrap();
     for _ in 0..5 {
-        let r = sim.step().unwrap();
-        let p = sim.particles();
-        let (mut up, mut n) = (0.0, 0);
-        for i in (0..p.len()).filter(|&i| p.kind[i] == ParticleKind::Fluid) {
-            up += p.velocity[i].z;
-            n += 1;
-        }
-        eprintln!("DBG pitch {pitch_mm} t {:.4} mean uz all fluid {:.3e} umax {:.3e} ppe {} surf {} P range {:.3e}..{:.3e}", r.mps.time, up / n as f64, r.mps.max_speed, r.mps.pressure.iterations, r.mps.pressure.surface,
-          p.pressure.iter().cloned().fold(f64::MAX, f64::min), p.pressure.iter().cloned().fold(f64::MIN, f64::max));
+        sim.step().unwrap();
     }
     let axis = motion.axis().into_inner();
     let p = sim.particles();
@@ -219,4 +204,55 @@ fn thread_drives_axial_flow_with_the_sign_of_its_direction() {
     assert!(tip < 0.0, "{tip}");
     assert!(shoulder > 0.0, "{shoulder}");
     assert!(none.abs() < 0.05 * tip.abs().min(shoulder.abs()), "{none}");
+}
+
+/// Heat lost (W) through air and backing plate after a few heated steps of the small 3-D tool.
+fn heat_loss(backing_h: f64) -> (f64, f64) {
+    let l0 = 1e-3;
+    let plate = PlateSpec {
+        length: 16e-3,
+        width: 16e-3,
+        thickness: 8e-3,
+        spacing: l0,
+        edge_layers: 2,
+    };
+    let tool = Tool {
+        shoulder: FlatShoulder::new(4e-3, 2e-3).unwrap(),
+        probe: CylindricalProbe::new(2e-3, 4e-3).unwrap(),
+    };
+    let motion =
+        ToolMotion::from_paper_units(500.0, 0.0, 0.0, 0.0, Vector3::new(8e-3, 8e-3, 8e-3)).unwrap();
+    let scene = build_scene(&plate, &tool, &motion, 10e-3).unwrap();
+    let physics = FswPhysics {
+        backing_h,
+        ..FswPhysics::default()
+    };
+    let mut sim = FswSimulation::<3>::new(
+        scene,
+        motion,
+        Box::new(tool),
+        l0,
+        1e-4,
+        FswMaterials::paper(293.0),
+        physics,
+    )
+    .unwrap();
+    // A preheated plate (400 K) in 293 K air, so that the sinks have something to take.
+    sim.temperature_mut().iter_mut().for_each(|t| *t = 400.0);
+    let mut last = None;
+    for _ in 0..5 {
+        last = Some(sim.step().unwrap());
+    }
+    let r = last.unwrap();
+    (r.heat_to_air, r.plastic_heat)
+}
+
+#[test]
+fn the_backing_plate_is_an_extra_heat_sink_off_by_default() {
+    let (air, q) = heat_loss(0.0);
+    let (with_backing, q_b) = heat_loss(1e4);
+    eprintln!("heat loss: air only {air:.4e} W, with a 1e4 W/(m^2 K) backing plate {with_backing:.4e} W (plastic heat {q:.3e} / {q_b:.3e} W)");
+    assert!(air >= 0.0);
+    assert!(with_backing > air, "{with_backing} vs {air}");
+    assert_eq!(FswPhysics::default().backing_h, 0.0);
 }

@@ -559,6 +559,11 @@ impl<const D: usize> FswSimulation<D> {
     pub fn temperature(&self) -> &[f64] {
         &self.temperature
     }
+    /// Temperature of every particle (K), writable: set an initial field (a preheated plate)
+    /// before the first step.
+    pub fn temperature_mut(&mut self) -> &mut [f64] {
+        &mut self.temperature
+    }
     /// Dynamic viscosity of every particle (Pa s).
     pub fn viscosity(&self) -> &[f64] {
         &self.eta
