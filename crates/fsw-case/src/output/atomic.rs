@@ -55,3 +55,24 @@ mod tests {
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
+
+/// Finishes a file drawn into the temporary sibling `tmp` of `path`: renames it over `path` when
+/// drawing succeeded (`drawn` is `Ok`), removes it otherwise, so that a failed drawing leaves
+/// neither a half-written `path` nor a stray temporary file.
+pub(crate) fn commit_temporary(
+    tmp: &Path,
+    path: &Path,
+    drawn: Result<(), super::OutputError>,
+) -> Result<(), super::OutputError> {
+    if let Err(e) = drawn {
+        let _ = std::fs::remove_file(tmp);
+        return Err(e);
+    }
+    std::fs::rename(tmp, path).map_err(|source| {
+        let _ = std::fs::remove_file(tmp);
+        super::OutputError::Io {
+            path: path.display().to_string(),
+            source,
+        }
+    })
+}

@@ -1,7 +1,7 @@
 //! PNG charts drawn with plotters' bitmap backend and a bundled font (DejaVu Sans), so that
 //! they render on a fresh machine with nothing installed beyond cargo.
 
-use super::atomic::temporary_sibling;
+use super::atomic::{commit_temporary, temporary_sibling};
 use super::OutputError;
 use plotters::prelude::*;
 use std::path::Path;
@@ -91,7 +91,7 @@ pub fn line_panels(
     let keep = |&(x, y): &(f64, f64)| {
         x.is_finite() && y.is_finite() && (axes == Axes::Linear || (x > 0.0 && y > 0.0))
     };
-    {
+    let drawn = (|| -> Result<(), OutputError> {
         let root = BitMapBackend::new(&tmp, (width, 480)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_err(path))?;
         let areas = root.split_evenly((1, panels.len().max(1)));
@@ -159,11 +159,9 @@ pub fn line_panels(
             }
         }
         root.present().map_err(draw_err(path))?;
-    }
-    std::fs::rename(&tmp, path).map_err(|source| OutputError::Io {
-        path: path.display().to_string(),
-        source,
-    })
+        Ok(())
+    })();
+    commit_temporary(&tmp, path, drawn)
 }
 
 /// Draws the lines, markers and legend of one panel on a chart of any `f64` axes.

@@ -3,7 +3,7 @@
 //! speed), optionally with in-plane velocity arrows. This is the paper's Fig. 3–6 view: the
 //! plane through the tool axis along the welding direction.
 
-use super::atomic::temporary_sibling;
+use super::atomic::{commit_temporary, temporary_sibling};
 use super::chart::{draw_err, register_bundled_font};
 use super::OutputError;
 use nalgebra::Vector3;
@@ -122,7 +122,7 @@ pub fn render_section(
     let plot_h = ((width as f64 - 220.0) * (z1 - z0) / (x1 - x0)).clamp(120.0, 900.0) as u32;
     let height = plot_h + 110;
     let tmp = temporary_sibling(path);
-    {
+    let drawn = (|| -> Result<(), OutputError> {
         let root = BitMapBackend::new(&tmp, (width, height)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_err(path))?;
         let (main, bar) = root.split_horizontally(width - 140);
@@ -201,11 +201,9 @@ pub fn render_section(
         }))
         .map_err(draw_err(path))?;
         root.present().map_err(draw_err(path))?;
-    }
-    std::fs::rename(&tmp, path).map_err(|source| OutputError::Io {
-        path: path.display().to_string(),
-        source,
-    })
+        Ok(())
+    })();
+    commit_temporary(&tmp, path, drawn)
 }
 
 #[cfg(test)]
