@@ -39,23 +39,6 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn atomic_write_replaces_and_leaves_no_temporary() {
-        let dir = std::env::temp_dir().join(format!("mps-fsw-out-{}", std::process::id()));
-        let path = dir.join("a.csv");
-        write_atomic(&path, b"one").unwrap();
-        write_atomic(&path, b"two").unwrap();
-        assert_eq!(std::fs::read(&path).unwrap(), b"two");
-        assert!(!temporary_sibling(&path).exists());
-        assert_eq!(temporary_sibling(&path).file_name().unwrap(), ".a.tmp.csv");
-        std::fs::remove_dir_all(&dir).unwrap();
-    }
-}
-
 /// Finishes a file drawn into the temporary sibling `tmp` of `path`: renames it over `path` when
 /// drawing succeeded (`drawn` is `Ok`), removes it otherwise, so that a failed drawing leaves
 /// neither a half-written `path` nor a stray temporary file.
@@ -75,4 +58,21 @@ pub(crate) fn commit_temporary(
             source,
         }
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn atomic_write_replaces_and_leaves_no_temporary() {
+        let dir = std::env::temp_dir().join(format!("mps-fsw-out-{}", std::process::id()));
+        let path = dir.join("a.csv");
+        write_atomic(&path, b"one").unwrap();
+        write_atomic(&path, b"two").unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), b"two");
+        assert!(!temporary_sibling(&path).exists());
+        assert_eq!(temporary_sibling(&path).file_name().unwrap(), ".a.tmp.csv");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
