@@ -378,7 +378,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         tank: t3,
         column: c3,
         l0: spacing_for(t3, c3, targets[2]),
-        steps: [5, 5, 3],
+        steps: [5, 5, 2],
     };
     let mut md = String::new();
     writeln!(
