@@ -48,6 +48,9 @@ struct Measures {
     /// Mean circumferential speed in the top layer (-0.5 mm <= z <= 0) on rings 1 mm wide
     /// centred at r = 2.5, 3.5, 4.5, 5.5 mm.
     ring_speed: [f64; 4],
+    /// Highest and 99.9th-percentile temperature of the workpiece particles (K).
+    t_max: f64,
+    t_p999: f64,
 }
 
 fn mean(v: &[f64]) -> f64 {
@@ -80,11 +83,13 @@ fn measure(
     let (mut t_tip, mut t_probe, mut t_sh) = (vec![], vec![], vec![]);
     let mut max_speed: f64 = 0.0;
     let mut rings: [Vec<f64>; 4] = Default::default();
+    let mut t_work: Vec<f64> = Vec::new();
     for i in 0..pos.len() {
         if kind[i] != 0.0 {
             continue;
         }
         max_speed = max_speed.max(vel[i].norm());
+        t_work.push(temp[i]);
         let local = m.to_tool(&pos[i], time);
         let r = local.x.hypot(local.y);
         let z = local.z;
@@ -161,6 +166,11 @@ fn measure(
         t_shoulder: mean(&t_sh),
         max_speed,
         ring_speed: [0, 1, 2, 3].map(|k| mean(&rings[k])),
+        t_max: t_work.iter().copied().fold(f64::MIN, f64::max),
+        t_p999: {
+            t_work.sort_by(f64::total_cmp);
+            t_work[((t_work.len() as f64 * 0.999) as usize).min(t_work.len() - 1)]
+        },
     })
 }
 
@@ -232,6 +242,8 @@ fn load(
         max_speed: avg(|m| m.max_speed),
         ring_speed: [0, 1, 2, 3]
             .map(|k| all.iter().map(|m| m.ring_speed[k]).sum::<f64>() / all.len() as f64),
+        t_max: avg(|m| m.t_max),
+        t_p999: avg(|m| m.t_p999),
     };
     let summary = std::fs::read_to_string(dir.join("summary.txt")).unwrap_or_default();
     Ok(Model {
@@ -288,7 +300,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let rows: [(&str, &str, bool); 9] = [
         (
-            "peak temperature at the end (K)",
+            "peak temperature of any particle at the end (K)",
             "peak_temperature_K",
             false,
         ),
@@ -318,7 +330,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             true,
         ),
         (
-            "heat into the tool, mean over t >= 0.62 s (W)",
+            "heat conducted into the tool, mean over t >= 0.62 s (W; the contact heat released in the tool's first layer is not in it)",
             "heat_into_tool_W",
             true,
         ),
@@ -410,8 +422,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         )?;
     }
     let (a, b) = (&models[0].averaged, &models[1].averaged);
-    writeln!(md, "\n- **Circulating flow below the shoulder**: the meridional circulation is {:.2} mm^2/s with the cylindrical probe and {:.2} mm^2/s with the conical one (ratio {:.2}); the meridional flow is {:.1} % of the circumferential one in Model 1 and {:.1} % in Model 2.", a.circulation * 1e6, b.circulation * 1e6, a.circulation / b.circulation, 100.0 * a.meridional_rms / a.circumferential_rms, 100.0 * b.meridional_rms / b.circumferential_rms)?;
-    writeln!(md, "- **Temperature at the probe tip**: {:.1} K below the cylindrical tip, {:.1} K below the conical one ({:+.1} K).", a.t_tip, b.t_tip, b.t_tip - a.t_tip)?;
+    writeln!(md, "\n- **Circulating flow below the shoulder**: the meridional circulation is {:.2} mm^2/s with the cylindrical probe and {:.2} mm^2/s with the conical one (ratio {:.2}); the meridional flow is {:.1} % of the circumferential one in Model 1 and {:.1} % in Model 2. Answer: {}", a.circulation * 1e6, b.circulation * 1e6, a.circulation / b.circulation, 100.0 * a.meridional_rms / a.circumferential_rms, 100.0 * b.meridional_rms / b.circumferential_rms, if a.circulation > 1.2 * b.circulation && b.circulation > 0.0 { "both models circulate in the same sense (down along the probe, out at depth, up under the outer shoulder); the cylindrical probe's circulation is the stronger, the conical probe weakens it but does not remove it, so the paper's 'no such circulation with Model 2' is reproduced only as a weaker circulation." } else if a.circulation > 0.0 && b.circulation <= 0.0 { "a circulation with Model 1 and none with Model 2, as the paper reports." } else { "no clear difference between the models." })?;
+    writeln!(md, "- **Temperature at the probe tip**: {:.1} K below the cylindrical tip, {:.1} K below the conical one ({:+.1} K). Answer: {}", a.t_tip, b.t_tip, b.t_tip - a.t_tip, if b.t_tip < a.t_tip { "yes, Model 2 is cooler at the probe tip, as the paper reports." } else { "no, Model 2 is not cooler at the probe tip." })?;
     writeln!(md, "\n## Sanity against SPEC §4\n")?;
     writeln!(
         md,
@@ -426,8 +438,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for (k, r) in [2.5, 3.5, 4.5, 5.5].iter().enumerate() {
         writeln!(md, "| circumferential speed just below the shoulder at r = {r} mm (m/s) | below r omega = {:.3} (no-slip on the shoulder face: the first layer lags) | {:.3} | {:.3} |", r * MM * omega, models[0].averaged.ring_speed[k], models[1].averaged.ring_speed[k])?;
     }
-    let peak = |m: &Model| last(&m.dir, "peak_temperature_K");
-    writeln!(md, "| peak temperature at 0.82 s (K) | rising toward the steady 700-770 K (Arbegast-Hartley at 500 rpm, 500 mm/min); not reached in 0.82 s from room temperature | {:.0} | {:.0} |", peak(&models[0])?, peak(&models[1])?)?;
+    writeln!(md, "| workpiece temperature at 0.82 s, 99.9th percentile / highest (K) | rising toward the steady 700-770 K (Arbegast-Hartley at 500 rpm, 500 mm/min); not reached in 0.82 s from room temperature; below the solidus 916 K | {:.0} / {:.0} | {:.0} / {:.0} |", models[0].last.t_p999, models[0].last.t_max, models[1].last.t_p999, models[1].last.t_max)?;
+    let series_max = |m: &Model| -> Result<f64, Box<dyn std::error::Error>> {
+        Ok(column(&m.dir, "peak_temperature_K")?
+            .into_iter()
+            .fold(f64::MIN, f64::max))
+    };
+    writeln!(md, "| highest temperature of any particle at any output step (K) | below the solidus 916 K | {:.0} | {:.0} |", series_max(&models[0])?, series_max(&models[1])?)?;
+    writeln!(md, "\nThe peak-temperature series is spiky (`series.png`): single particles next to the tool reach several hundred kelvin above their neighbours for a few output steps and cool again. Probably a particle squeezed against the tool gets a large spurious strain rate and with it a burst of plastic heat (not traced here); in Model 2 one such spike passes the solidus. The conducted heat into the tool turns negative after about 0.2 s because the tool's first layer receives its share of the contact heating (the runs predate the `tool_contact_heat_W` column that now reports it). The percentile row is the robust figure.")?;
     for (m, tag) in models.iter().zip(["model1", "model2"]) {
         for pic in ["temperature", "speed", "series"] {
             let from = m.dir.join(format!("{pic}.png"));

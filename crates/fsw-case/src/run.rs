@@ -25,7 +25,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Columns of `series.csv` (SI units; 2-D figures are per metre of depth).
-pub const SERIES_COLUMNS: [&str; 17] = [
+pub const SERIES_COLUMNS: [&str; 18] = [
     "time_s",
     "peak_temperature_K",
     "mean_temperature_under_shoulder_K",
@@ -39,6 +39,7 @@ pub const SERIES_COLUMNS: [&str; 17] = [
     "plastic_heat_W",
     "total_plastic_heat_J",
     "heat_into_tool_W",
+    "tool_contact_heat_W",
     "heat_to_air_W",
     "pressure_iterations",
     "viscous_iterations",
@@ -262,6 +263,7 @@ fn drive<const D: usize>(
                 r.plastic_heat,
                 sim.totals().plastic_heat,
                 r.heat_into_tool,
+                r.tool_contact_heat,
                 r.heat_to_air,
                 r.mps.pressure.iterations as f64,
                 visc_it as f64,
@@ -469,7 +471,8 @@ fn write_series_plot(
                 line("omega_times_torque_W", "omega M"),
                 line("viscous_dissipation_W", "dissipation"),
                 line("plastic_heat_W", "plastic heat"),
-                line("heat_into_tool_W", "into the tool"),
+                line("heat_into_tool_W", "conducted into the tool"),
+                line("tool_contact_heat_W", "contact heat in the tool"),
             ],
         },
         Panel {

@@ -341,6 +341,10 @@ pub struct FswStepReport {
     pub plastic_heat: f64,
     /// Conduction from the workpiece into the tool `sum_{i tool, j not} a_ij (T_j - T_i) V` (W).
     pub heat_into_tool: f64,
+    /// Contact heat released in the tool's first layer (its share of the interface
+    /// dissipation, see the [module docs](self)) (W). The tool gains
+    /// `heat_into_tool + tool_contact_heat` minus its own convective loss.
+    pub tool_contact_heat: f64,
     /// Convective loss to air and backing plate (W).
     pub heat_to_air: f64,
     /// Highest temperature (K).
@@ -703,6 +707,13 @@ impl<const D: usize> FswSimulation<D> {
         }
         let loads = self.tool_loads().map_err(step_err)?;
         let (heat, plastic_heat, heat_into_tool, heat_to_air) = self.heat_step(t0, mps.dt)?;
+        let tool_contact_heat = match &self.heat {
+            Some(h) => (0..self.is_tool.len())
+                .filter(|&i| self.is_tool[i])
+                .map(|i| h.particles().source[i] * vol)
+                .sum(),
+            None => 0.0,
+        };
         let dt = mps.dt;
         self.totals.mechanical_work += loads.power * dt;
         self.totals.dissipation += dissipation * dt;
@@ -718,6 +729,7 @@ impl<const D: usize> FswSimulation<D> {
             interface_dissipation,
             plastic_heat,
             heat_into_tool,
+            tool_contact_heat,
             heat_to_air,
             peak_temperature,
         })
