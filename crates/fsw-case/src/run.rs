@@ -284,7 +284,14 @@ fn drive<const D: usize>(
     write_series_plot(&series, out_dir, scene.kind)?;
     let half = &reports[reports.len() / 2..];
     let mean = |f: fn(&(f64, f64, f64)) -> f64| half.iter().map(f).sum::<f64>() / half.len() as f64;
-    let last = last.expect("at least one step");
+    let Some(last) = last else {
+        return Err(crate::error::FswError::OutOfRange {
+            name: "time.end_s",
+            value: scene.end,
+            hint: "the run must take at least one step: end_s must be at least dt_s",
+        }
+        .into());
+    };
     let p = sim.particles();
     let fluid = p
         .kind
