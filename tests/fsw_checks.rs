@@ -138,9 +138,12 @@ fn rotating_probe_in_a_fixed_ring_gives_circular_couette_flow_and_closes_the_ene
     assert!((r.plastic_heat - 0.9 * r.dissipation).abs() < 1e-9 * r.dissipation);
 }
 
-/// Net axial mass flux (kg/s) of workpiece particles next to the probe's lateral face, along
-/// the tool axis, after a few steps of a 3-D tool turning in a uniform-viscosity plate.
-fn axial_flux(pitch_mm: f64, direction: ThreadDirection) -> f64 {
+/// A small 3-D scene: 4 mm probe 4 mm long, 8 mm shoulder, no tilt or traverse, 500 rpm, in a
+/// 16 x 16 x 8 mm plate at `l0 = 1 mm` (the whole tool kept).
+fn small_tool(
+    pitch_mm: f64,
+    direction: ThreadDirection,
+) -> (Scene<3>, Tool<CylindricalProbe>, ToolMotion, f64) {
     let l0 = 1e-3;
     let plate = PlateSpec {
         length: 16e-3,
@@ -158,6 +161,13 @@ fn axial_flux(pitch_mm: f64, direction: ThreadDirection) -> f64 {
             .unwrap();
     motion.thread_direction = direction;
     let scene = build_scene(&plate, &tool, &motion, 10e-3).unwrap();
+    (scene, tool, motion, l0)
+}
+
+/// Net axial mass flux (kg/s) of workpiece particles next to the probe's lateral face, along
+/// the tool axis, after a few steps of a 3-D tool turning in a uniform-viscosity plate.
+fn axial_flux(pitch_mm: f64, direction: ThreadDirection) -> f64 {
+    let (scene, tool, motion, l0) = small_tool(pitch_mm, direction);
     let physics = FswPhysics {
         heat: false,
         gravity: 0.0,
@@ -208,21 +218,7 @@ fn thread_drives_axial_flow_with_the_sign_of_its_direction() {
 
 /// Heat lost (W) through air and backing plate after a few heated steps of the small 3-D tool.
 fn heat_loss(backing_h: f64) -> (f64, f64) {
-    let l0 = 1e-3;
-    let plate = PlateSpec {
-        length: 16e-3,
-        width: 16e-3,
-        thickness: 8e-3,
-        spacing: l0,
-        edge_layers: 2,
-    };
-    let tool = Tool {
-        shoulder: FlatShoulder::new(4e-3, 2e-3).unwrap(),
-        probe: CylindricalProbe::new(2e-3, 4e-3).unwrap(),
-    };
-    let motion =
-        ToolMotion::from_paper_units(500.0, 0.0, 0.0, 0.0, Vector3::new(8e-3, 8e-3, 8e-3)).unwrap();
-    let scene = build_scene(&plate, &tool, &motion, 10e-3).unwrap();
+    let (scene, tool, motion, l0) = small_tool(0.0, ThreadDirection::TowardTip);
     let physics = FswPhysics {
         backing_h,
         ..FswPhysics::default()
