@@ -239,7 +239,7 @@ pub struct PhysicsConfig {
     pub neighbor_skin_over_l0: Option<f64>,
     /// Viscous solver (default `"pcg_ic0"`).
     pub viscous_solver: Option<SolverName>,
-    /// Viscous relative tolerance (default 1e-6).
+    /// Viscous relative tolerance (default 1e-4).
     pub viscous_tolerance: Option<f64>,
     /// PPE source: `"mixed"` (default; velocity divergence + `gamma` density term) or
     /// `"number_density"`.
@@ -248,7 +248,7 @@ pub struct PhysicsConfig {
     pub pressure_relaxation: Option<f64>,
     /// Pressure solver (default `"pcg_ic0"`).
     pub pressure_solver: Option<SolverName>,
-    /// Pressure relative tolerance (default 1e-6).
+    /// Pressure relative tolerance (default 1e-4).
     pub pressure_tolerance: Option<f64>,
     /// Gravity, m/s^2 along -z (default 9.81; ignored in the plan view).
     pub gravity_m_s2: Option<f64>,

@@ -172,13 +172,16 @@ pub struct FswPhysics {
     pub neighbor_skin_over_l0: f64,
     /// Solver of the implicit viscous prediction.
     pub viscous_solver: SolverChoice,
-    /// Relative tolerance of the viscous solve.
+    /// Relative tolerance of the viscous solve. Default 1e-4: on the quick scene (0.1 s of
+    /// welding) tolerances from 1e-6 to 1e-3 change the mean torque, power, dissipation, plastic
+    /// heat and mean temperature under the shoulder by less than 0.02 % (docs/performance_fsw.md).
     pub viscous_tolerance: f64,
     /// Source of the pressure Poisson equation. Default: mixed, `gamma = 0.01`.
     pub pressure_source: FswPressureSource,
     /// Solver of the pressure Poisson equation.
     pub pressure_solver: SolverChoice,
-    /// Relative tolerance of the pressure solve.
+    /// Relative tolerance of the pressure solve. Default 1e-4 (see
+    /// [`viscous_tolerance`](Self::viscous_tolerance)).
     pub pressure_tolerance: f64,
     /// Gravity (m/s^2) along `-z` in 3-D (ignored in 2-D). Default 9.81.
     pub gravity: f64,
@@ -196,10 +199,10 @@ impl Default for FswPhysics {
             re_over_l0: 2.1,
             neighbor_skin_over_l0: 0.3,
             viscous_solver: SolverChoice::PcgIc0,
-            viscous_tolerance: 1e-6,
+            viscous_tolerance: 1e-4,
             pressure_source: FswPressureSource::default(),
             pressure_solver: SolverChoice::PcgIc0,
-            pressure_tolerance: 1e-6,
+            pressure_tolerance: 1e-4,
             gravity: 9.81,
         }
     }
