@@ -18,7 +18,7 @@ pub fn lattice(side: usize) -> Vec<Vector3<f64>> {
 }
 
 /// The lattice shuffled by a fixed xorshift permutation, then put into our cell order (the
-/// "shuffled, then sorted" case of the CompactNSearch figures in `shared/PERFORMANCE.md`).
+/// "shuffled, then sorted" case of the CompactNSearch figures quoted in `docs/performance.md`).
 pub fn shuffled_sorted(side: usize, radius: f64) -> Vec<Vector3<f64>> {
     let mut pos = lattice(side);
     let mut state = 0x9E3779B97F4A7C15u64;

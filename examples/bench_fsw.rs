@@ -1,12 +1,22 @@
-//! Benchmark of the coupled FSW step (issue 13): the stage table on 1 and 2 threads for a cut of
-//! a scene, printed as a Markdown table.
+//! Benchmark of the coupled FSW step: the stage table on 1 and 2 threads for a cut of a scene,
+//! the cost per particle-step and the memory per particle across sizes, and the bandwidth of the
+//! sparse matrix-vector product against the machine's STREAM-triad bandwidth.
 //!
-//! Run: `cargo run --release --example bench_fsw -- [SCENE.toml] [STEPS] [THREADS...]`
+//! Run: `cargo run --release --example bench_fsw -- [--scene S.toml] [--steps N]
+//! [--threads 1,2] [--sizes [SCENE@]MM,...] [--write docs/performance_fsw.md]`
 //! (defaults: `scenes/model1_cylindrical.toml`, 40 steps after 10 warm-up steps, threads 1 and
-//! 2). The same steps run on each thread count from the same initial state, and the results of
-//! the last step are compared bitwise across thread counts.
+//! 2, no size sweep unless `--sizes` is given). The same steps run on each thread count from the
+//! same initial state, and the results of the last step are compared bitwise across thread
+//! counts. `--sizes` lists particle spacings in mm for the size sweep, each optionally on its own
+//! scene (`scenes/quick.toml@0.5`) (2 warm-up and 3 timed
+//! steps each, on the largest thread count). `--write` writes the Markdown report, opened by
+//! `examples/bench_fsw_head.md`, to the given file (written to a temporary file and renamed).
 
-use mps_fsw::fsw_case::{volume_simulation, FswStepReport, SceneConfig};
+use mps_fsw::fsw_case::{volume_simulation, FswStepReport, SceneConfig, ValidatedScene};
+use mps_fsw::mps_kernels::NeighborSearch;
+use mps_fsw::mps_solvers::linear::CsrMatrix;
+use rayon::prelude::*;
+use std::fmt::Write as _;
 use std::time::Instant;
 
 /// Mean seconds per step of each stage over the timed steps.
@@ -96,28 +106,197 @@ fn run(scene: &mps_fsw::fsw_case::ValidatedScene, warm: usize, steps: usize) -> 
     (st, digest)
 }
 
-fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let path = args
-        .first()
-        .cloned()
-        .unwrap_or_else(|| "scenes/model1_cylindrical.toml".into());
-    let steps: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(40);
-    let mut threads: Vec<usize> = args.iter().skip(2).filter_map(|s| s.parse().ok()).collect();
-    if threads.is_empty() {
-        threads = vec![1, 2];
+/// Command-line options.
+struct Options {
+    scene: String,
+    steps: usize,
+    threads: Vec<usize>,
+    sizes: Vec<(Option<String>, f64)>,
+    write: Option<String>,
+}
+
+fn parse_list<T: std::str::FromStr>(s: &str, what: &str) -> Vec<T> {
+    s.split(',')
+        .map(|v| {
+            v.trim()
+                .parse()
+                .unwrap_or_else(|_| panic!("{what}: `{v}` is not a number"))
+        })
+        .collect()
+}
+
+fn options() -> Options {
+    let mut o = Options {
+        scene: "scenes/model1_cylindrical.toml".into(),
+        steps: 40,
+        threads: vec![1, 2],
+        sizes: Vec::new(),
+        write: None,
+    };
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        let mut value = || args.next().unwrap_or_else(|| panic!("{a} needs a value"));
+        match a.as_str() {
+            "--scene" => o.scene = value(),
+            "--steps" => o.steps = parse_list::<usize>(&value(), "--steps")[0],
+            "--threads" => o.threads = parse_list(&value(), "--threads"),
+            "--sizes" => {
+                o.sizes = value()
+                    .split(',')
+                    .map(|item| match item.split_once('@') {
+                        Some((scene, mm)) => {
+                            (Some(scene.to_string()), parse_list(mm, "--sizes")[0])
+                        }
+                        None => (None, parse_list(item, "--sizes")[0]),
+                    })
+                    .collect()
+            }
+            "--write" => o.write = Some(value()),
+            other => {
+                panic!("unknown argument `{other}` (see the doc comment of examples/bench_fsw.rs)")
+            }
+        }
     }
-    let scene = SceneConfig::read(std::path::Path::new(&path))
-        .and_then(|c| c.validate(&path))
-        .unwrap_or_else(|e| panic!("{e}"));
+    o
+}
+
+fn read_scene(path: &str, spacing_mm: Option<f64>) -> ValidatedScene {
+    let mut config =
+        SceneConfig::read(std::path::Path::new(path)).unwrap_or_else(|e| panic!("{e}"));
+    if let Some(s) = spacing_mm {
+        config.plate.spacing_mm = s;
+    }
+    config.validate(path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("thread pool")
+}
+
+/// Resident set size of this process in bytes (Linux; 0 elsewhere).
+fn rss_bytes() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines().find(|l| l.starts_with("VmRSS:")).and_then(|l| {
+                l.split_whitespace()
+                    .nth(1)
+                    .and_then(|v| v.parse::<f64>().ok())
+            })
+        })
+        .map_or(0.0, |kb| kb * 1024.0)
+}
+
+/// One point of the size sweep.
+struct SizePoint {
+    spacing_mm: f64,
+    particles: usize,
+    ms_per_step: f64,
+    us_per_particle_step: f64,
+    bytes_per_particle: f64,
+    visc_it: f64,
+    ppe_it: f64,
+}
+
+fn size_point(path: &str, spacing_mm: f64) -> SizePoint {
+    let scene = read_scene(path, Some(spacing_mm));
+    let before = rss_bytes();
+    let mut sim = volume_simulation(&scene).unwrap_or_else(|e| panic!("scene: {e}"));
+    for _ in 0..2 {
+        sim.step().unwrap_or_else(|e| panic!("step: {e}"));
+    }
+    let mut st = Stages::default();
+    for _ in 0..3 {
+        let t = Instant::now();
+        let r = sim.step().unwrap_or_else(|e| panic!("step: {e}"));
+        st.add(&r, t.elapsed().as_secs_f64());
+    }
+    let n = sim.particles().position.len();
+    let bytes = (rss_bytes() - before).max(0.0);
+    let per_step = st.total / st.steps as f64;
+    SizePoint {
+        spacing_mm,
+        particles: n,
+        ms_per_step: 1e3 * per_step,
+        us_per_particle_step: 1e6 * per_step / n as f64,
+        bytes_per_particle: bytes / n as f64,
+        visc_it: st.visc_it / st.steps as f64,
+        ppe_it: st.ppe_it / st.steps as f64,
+    }
+}
+
+/// STREAM triad `a = b + s c` on `n` doubles: best of 5, bytes counted as 24 per element (the
+/// STREAM convention).
+fn triad_gb_s(n: usize) -> f64 {
+    let b = vec![1.0f64; n];
+    let c = vec![2.0f64; n];
+    let mut a = vec![0.0f64; n];
+    let mut best = f64::INFINITY;
+    for _ in 0..5 {
+        let t = Instant::now();
+        a.par_chunks_mut(1 << 16)
+            .zip(b.par_chunks(1 << 16).zip(c.par_chunks(1 << 16)))
+            .for_each(|(a, (b, c))| {
+                for ((a, b), c) in a.iter_mut().zip(b).zip(c) {
+                    *a = b + 3.0 * c;
+                }
+            });
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    std::hint::black_box(&a);
+    24.0 * n as f64 / best / 1e9
+}
+
+/// An MPS Laplacian-pattern matrix (`r_e = 2.1 l0`, weight `r_e / r - 1`) on the particles of
+/// the scene, in the simulation's cell order.
+fn scene_matrix(scene: &ValidatedScene) -> CsrMatrix {
+    let sim = volume_simulation(scene).unwrap_or_else(|e| panic!("scene: {e}"));
+    let pos = &sim.particles().position;
+    let re = 2.1 * scene.plate.spacing;
+    let list = NeighborSearch::<3>::new(re)
+        .and_then(|mut s| s.build(pos))
+        .unwrap_or_else(|e| panic!("neighbours: {e}"));
+    CsrMatrix::from_row_fn(pos.len(), |i| {
+        let w: Vec<(usize, f64)> = list
+            .neighbors(i)
+            .iter()
+            .zip(list.neighbor_distances(i))
+            .map(|(&j, &r)| (j as usize, -(re / r - 1.0)))
+            .collect();
+        (1.0 - w.iter().map(|e| e.1).sum::<f64>(), w)
+    })
+    .unwrap_or_else(|e| panic!("matrix: {e}"))
+}
+
+/// Bytes one SpMV must move: values (8) and column indices (4) per entry, row pointers (8) per
+/// row, `x` read and `y` written once (8 + 8 per row).
+fn spmv_bytes(a: &CsrMatrix) -> f64 {
+    (12 * a.nnz() + 24 * a.dim()) as f64
+}
+
+fn spmv_gb_s(a: &CsrMatrix) -> f64 {
+    let x: Vec<f64> = (0..a.dim()).map(|i| 1.0 + (i % 7) as f64).collect();
+    let mut y = vec![0.0; a.dim()];
+    let mut best = f64::INFINITY;
+    for _ in 0..20 {
+        let t = Instant::now();
+        a.spmv(&x, &mut y).expect("spmv");
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    std::hint::black_box(&y);
+    spmv_bytes(a) / best / 1e9
+}
+
+fn main() {
+    let o = options();
+    let scene = read_scene(&o.scene, None);
     let warm = 10;
     let mut results = Vec::new();
-    for &t in &threads {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(t)
-            .build()
-            .expect("thread pool");
-        let (st, digest) = pool.install(|| run(&scene, warm, steps));
+    for &t in &o.threads {
+        let (st, digest) = pool(t).install(|| run(&scene, warm, o.steps));
         eprintln!(
             "{t} thread(s): {:.1} ms per step",
             1e3 * st.total / st.steps as f64
@@ -125,28 +304,37 @@ fn main() {
         results.push((t, st, digest));
     }
     let same = results.windows(2).all(|w| w[0].2 == w[1].2);
-    println!("scene `{path}`, steps {}..{}", warm + 1, warm + steps);
-    print!("\n| stage (ms per step) |");
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "## Stage table\n\nScene `{}` (l0 = {} mm), steps {}..{} (ms per step, mean over the timed steps).\n",
+        o.scene,
+        1e3 * scene.plate.spacing,
+        warm + 1,
+        warm + o.steps
+    );
+    let _ = write!(md, "| stage (ms per step) |");
     for (t, ..) in &results {
-        print!(" {t} thread(s) |");
+        let _ = write!(md, " {t} thread(s) |");
     }
-    print!("\n|---|");
+    let _ = write!(md, "\n|---|");
     for _ in &results {
-        print!("---|");
+        let _ = write!(md, "---|");
     }
-    println!();
+    let _ = writeln!(md);
     let rows: Vec<Vec<(&str, f64)>> = results.iter().map(|r| r.1.rows()).collect();
     for k in 0..rows[0].len() {
-        print!("| {} |", rows[0][k].0);
+        let _ = write!(md, "| {} |", rows[0][k].0);
         for r in &rows {
-            print!(" {:.1} |", r[k].1);
+            let _ = write!(md, " {:.1} |", r[k].1);
         }
-        println!();
+        let _ = writeln!(md);
     }
     let st = &results[0].1;
     let n = st.steps as f64;
-    println!(
-        "\nviscous iterations per step (3 components summed) {:.1}, pressure {:.1}, Verlet rebuilds per step {:.2}",
+    let _ = writeln!(
+        md,
+        "\nViscous iterations per step (3 components summed) {:.1}, pressure {:.1}, Verlet rebuilds per step {:.2}.",
         st.visc_it / n,
         st.ppe_it / n,
         st.rebuilds / n
@@ -154,8 +342,81 @@ fn main() {
     if results.len() > 1 {
         let t1 = results[0].1.total;
         for r in &results[1..] {
-            println!("speed-up {} threads: {:.2}x", r.0, t1 / r.1.total);
+            let _ = writeln!(md, "Speed-up on {} threads: {:.2}x.", r.0, t1 / r.1.total);
         }
-        println!("results bitwise identical across thread counts: {same}");
+        let _ = writeln!(
+            md,
+            "Results of the last step bitwise identical across thread counts: {same}."
+        );
+    }
+    let max_threads = o.threads.iter().copied().max().unwrap_or(1);
+    if !o.sizes.is_empty() {
+        let _ = writeln!(
+            md,
+            "\n## Size sweep\n\n`plate.spacing_mm` overridden; {max_threads} thread(s), 2 warm-up and 3 timed steps each. Memory: resident-set growth from before the scene was built to after the timed steps, per particle.\n\n| scene | l0 (mm) | particles | ms per step | µs per particle-step | bytes per particle | viscous its | PPE its |\n|---|---|---|---|---|---|---|---|"
+        );
+        let mut points = Vec::new();
+        for (path, s) in &o.sizes {
+            let path = path.as_deref().unwrap_or(&o.scene);
+            let s = *s;
+            let p = pool(max_threads).install(|| size_point(path, s));
+            eprintln!(
+                "l0 {s} mm: {} particles, {:.2} us per particle-step",
+                p.particles, p.us_per_particle_step
+            );
+            let _ = writeln!(
+                md,
+                "| `{path}` | {} | {} | {:.1} | {:.2} | {:.0} | {:.1} | {:.1} |",
+                p.spacing_mm,
+                p.particles,
+                p.ms_per_step,
+                p.us_per_particle_step,
+                p.bytes_per_particle,
+                p.visc_it,
+                p.ppe_it
+            );
+            points.push(p);
+        }
+        let lo = points
+            .iter()
+            .map(|p| p.us_per_particle_step)
+            .fold(f64::INFINITY, f64::min);
+        let hi = points
+            .iter()
+            .map(|p| p.us_per_particle_step)
+            .fold(0.0, f64::max);
+        let _ = writeln!(
+            md,
+            "\nCost per particle-step from the cheapest to the dearest size: {:.2}x.",
+            hi / lo
+        );
+    }
+    let a = scene_matrix(&scene);
+    let _ = writeln!(
+        md,
+        "\n## SpMV bandwidth\n\nAn MPS Laplacian-pattern matrix on the scene's particles (r_e = 2.1 l0, cell order): {} rows, {} entries ({:.1} per row), {:.1} MB moved per product (values 8 B + column 4 B per entry, 24 B per row for row pointer, x and y). Best of 20 products; triad `a = b + 3 c` on 2^25 doubles, 24 B per element, best of 5.\n\n| threads | SpMV GB/s | triad GB/s | SpMV / triad |\n|---|---|---|---|",
+        a.dim(),
+        a.nnz(),
+        a.nnz() as f64 / a.dim() as f64,
+        spmv_bytes(&a) / 1e6
+    );
+    for &t in &o.threads {
+        let (s, tr) = pool(t).install(|| (spmv_gb_s(&a), triad_gb_s(1 << 25)));
+        let _ = writeln!(md, "| {t} | {s:.2} | {tr:.2} | {:.0} % |", 100.0 * s / tr);
+    }
+    print!("{md}");
+    if let Some(path) = o.write {
+        let head = include_str!("bench_fsw_head.md");
+        let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+        let text = format!(
+            "{head}\n_Generated by `cargo run --release --example bench_fsw -- {}`; load average at the end: {}._\n\n{md}",
+            std::env::args().skip(1).collect::<Vec<_>>().join(" "),
+            load.split_whitespace().take(3).collect::<Vec<_>>().join(" ")
+        );
+        let tmp = format!("{path}.tmp");
+        std::fs::write(&tmp, text)
+            .and_then(|_| std::fs::rename(&tmp, &path))
+            .unwrap_or_else(|e| panic!("writing {path}: {e}"));
+        eprintln!("wrote {path}");
     }
 }

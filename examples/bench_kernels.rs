@@ -50,7 +50,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     )?;
     writeln!(md, "| particles | r_e | input order | neighbours/particle | 1 thread ms | 2 threads ms | µs/particle (2 t) | particles/s (2 t) | CompactNSearch 1 t / 2 t ms | speed-up vs it (2 t) |")?;
     writeln!(md, "|---|---|---|---|---|---|---|---|---|---|")?;
-    // CompactNSearch figures from shared/PERFORMANCE.md (r = 2.1 spacing only).
+    // CompactNSearch figures measured by the peers' own benchmark on a machine of this kind (r = 2.1 spacing only).
     let cns = |n: usize, sorted: bool| match (n, sorted) {
         (68_921, false) => Some((72.0, 37.0)),
         (68_921, true) => Some((113.0, 70.0)),

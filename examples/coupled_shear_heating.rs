@@ -11,7 +11,7 @@
 //! unidirectional (`u = u_x(y)`), so particles are kept in place (simple shear only translates
 //! them along x, and the x-ends are neighbourless, adiabatic ends). The implicit viscous step is
 //! `(rho/dt) u* - <div(eta grad u*)> = (rho/dt) u^n` with the harmonic-mean variable-coefficient
-//! Laplacian, plate velocities moved to the right-hand side (SPEC §3.1 step 1).
+//! Laplacian, plate velocities moved to the right-hand side (docs/theory.md).
 //!
 //! Steady-state check: the dissipated heat per unit time `P_diss = V sum_i Q_i` equals the heat
 //! conducted into the plates, `-fixed_inflow / dt` of the heat step (within 3 %).
@@ -131,7 +131,7 @@ pub fn run(nx: usize, nfluid: usize, report: bool) -> Res<Outcome> {
                 eta[i] = eta[row * nx + i % nx];
             }
         }
-        // 2. implicit viscous step (SPEC 3.1 step 1), plate velocities as Dirichlet data.
+        // 2. implicit viscous step (docs/theory.md), plate velocities as Dirichlet data.
         viscous.set_viscosity(&eta);
         viscous.predict(&ctx, &rho_field, &fixed, Vector2::zeros(), dt, &mut u)?;
         // 3. heat source from the new velocity field.

@@ -18,7 +18,7 @@ use mps_fsw::mps_solvers::linear::{Pcg, SolverSettings};
 use mps_fsw::mps_solvers::*;
 use nalgebra::Vector2;
 
-/// Martin & Moyce (1952) Table 2, n^2 = 2 (via `shared/data/martin_moyce_1952_n2_2_front.csv`):
+/// Martin & Moyce (1952) Table 2, n^2 = 2 (via `data/martin_moyce_1952_n2_2_front.csv`):
 /// `(T, Z)`; the first row is the initial condition.
 const MARTIN_MOYCE: [(f64, f64); 16] = [
     (0.00, 1.00),

@@ -245,7 +245,14 @@ fn load(
         t_max: avg(|m| m.t_max),
         t_p999: avg(|m| m.t_p999),
     };
-    let summary = std::fs::read_to_string(dir.join("summary.txt")).unwrap_or_default();
+    // The summary names the output directory, a path of the machine that ran it: left out of
+    // the report, which names the command instead.
+    let summary: String = std::fs::read_to_string(dir.join("summary.txt"))
+        .unwrap_or_default()
+        .lines()
+        .filter(|l| !l.starts_with("outputs "))
+        .map(|l| format!("{l}\n"))
+        .collect();
     Ok(Model {
         label,
         dir: dir.to_path_buf(),
@@ -424,7 +431,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (a, b) = (&models[0].averaged, &models[1].averaged);
     writeln!(md, "\n- **Circulating flow below the shoulder**: the meridional circulation is {:.2} mm^2/s with the cylindrical probe and {:.2} mm^2/s with the conical one (ratio {:.2}); the meridional flow is {:.1} % of the circumferential one in Model 1 and {:.1} % in Model 2. Answer: {}", a.circulation * 1e6, b.circulation * 1e6, a.circulation / b.circulation, 100.0 * a.meridional_rms / a.circumferential_rms, 100.0 * b.meridional_rms / b.circumferential_rms, if a.circulation > 1.2 * b.circulation && b.circulation > 0.0 { "both models circulate in the same sense (down along the probe, out at depth, up under the outer shoulder); the cylindrical probe's circulation is the stronger, the conical probe weakens it but does not remove it, so the paper's 'no such circulation with Model 2' is reproduced only as a weaker circulation." } else if a.circulation > 0.0 && b.circulation <= 0.0 { "a circulation with Model 1 and none with Model 2, as the paper reports." } else { "no clear difference between the models." })?;
     writeln!(md, "- **Temperature at the probe tip**: {:.1} K below the cylindrical tip, {:.1} K below the conical one ({:+.1} K). Answer: {}", a.t_tip, b.t_tip, b.t_tip - a.t_tip, if b.t_tip < a.t_tip { "yes, Model 2 is cooler at the probe tip, as the paper reports." } else { "no, Model 2 is not cooler at the probe tip." })?;
-    writeln!(md, "\n## Sanity against SPEC §4\n")?;
+    writeln!(md, "\n## Sanity against published figures\n")?;
     writeln!(
         md,
         "| check | expected | {} | {} |",

@@ -4,7 +4,7 @@
 //! square / cubic lattices of spacing `l0 = 1/n`, each coordinate perturbed by a uniform random
 //! displacement in `[-eps l0, eps l0]`. Errors are taken over the particles in `[0.3, 0.7]^d`:
 //! `rel_L2 = RMS|approx - exact| / max|exact|` (vector norm for gradients), the definition of
-//! `shared/data/mps_operator_convergence_computed.csv`. Writes `docs/operators.md` and
+//! `data/mps_operator_convergence_computed.csv`. Writes `docs/operators.md` and
 //! `docs/operators_convergence.png`.
 //!
 //! Run: `cargo run --release --example operator_accuracy`
@@ -242,8 +242,7 @@ fn run_lap<const D: usize, W: WeightFunction, S: LaplacianScheme<D>>(
 
 /// Reference values (operator, eps, n) -> rel_L2 from the shared CSV, if present.
 fn reference() -> Vec<(String, f64, usize, f64)> {
-    let Ok(text) = std::fs::read_to_string("../shared/data/mps_operator_convergence_computed.csv")
-    else {
+    let Ok(text) = std::fs::read_to_string("data/mps_operator_convergence_computed.csv") else {
         return Vec::new();
     };
     text.lines()
@@ -297,7 +296,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
          `[0,1]^3`; lattice spacing `l0 = 1/n` (`(n+1)^d` particles), every coordinate perturbed by a uniform \
          random displacement in `[-eps l0, eps l0]` (seeded LCG). Errors over the particles in `[0.3, 0.7]^d` \
          (full kernel support): `rel_L2 = RMS|approx - exact| / max|exact|`, `rel_Linf = max|approx - exact| / \
-         max|exact|` (Euclidean norm for gradients), as in `shared/data/mps_operator_convergence_computed.csv`. \
+         max|exact|` (Euclidean norm for gradients), as in `data/mps_operator_convergence_computed.csv`. \
          Order `= log(e(2 l0)/e(l0)) / log 2` from the next coarser row. `n0` and `lambda` from the \
          unperturbed lattice. `ms` is the wall time of one evaluation of the operator over all particles \
          (release build, this machine's 2 threads; includes the per-row stencil construction).\n"

@@ -85,7 +85,7 @@ fn constant_properties_and_diffusivity() {
         234.0 / (2710.0 * 900.0),
         max_relative = 1e-15
     );
-    // A1100 diffusivity ~ 9.6e-5 m^2/s; SPEC 3.3: alpha dt / l0^2 ~ 0.04 at dt 1e-4 s, l0 0.5 mm
+    // A1100 diffusivity ~ 9.6e-5 m^2/s; docs/thermal.md: alpha dt / l0^2 ~ 0.04 at dt 1e-4 s, l0 0.5 mm
     let number = th.diffusivity(300.0) * 1e-4 / (0.5e-3f64 * 0.5e-3);
     assert!((number - 0.0384).abs() < 1e-3, "{number}");
 }

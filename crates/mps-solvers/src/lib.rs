@@ -5,7 +5,7 @@
 //! trait with preconditioned conjugate gradient (Jacobi, IC(0)), BiCGStab and faer's sparse
 //! Cholesky, deterministic parallel reductions, and typed errors with solve statistics.
 //!
-//! The semi-implicit MPS step (SPEC 3.1, 3.2) is composed from:
+//! The semi-implicit MPS step (Koshizuka & Oka 1996; docs/theory.md) is composed from:
 //! - [`particles`]: struct-of-arrays particle state ([`Particles`], [`ParticleKind`]: fluid,
 //!   wall, dummy) and a tank-scene builder;
 //! - [`surface`]: free-surface detection (`n*_i < beta n0`, optional neighbour-count or

@@ -3,7 +3,7 @@
 use crate::error::{check_len, check_positive, StepError};
 use nalgebra::SVector;
 
-/// Role of a particle in the semi-implicit step (SPEC 3.2).
+/// Role of a particle in the semi-implicit step (docs/theory.md, boundaries).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum ParticleKind {
     /// Fluid: velocity predicted and corrected, position advected, pressure unknown unless it

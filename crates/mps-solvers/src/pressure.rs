@@ -1,4 +1,4 @@
-//! The pressure Poisson equation (PPE) of the semi-implicit step (SPEC 3.1 step 3).
+//! The pressure Poisson equation (PPE) of the semi-implicit step (Koshizuka & Oka 1996; docs/theory.md).
 //!
 //! With the standard MPS Laplacian `<lap P>_i = (2d/(lambda n0)) sum_j (P_j - P_i) w_ij` the PPE
 //! of particle `i` reads

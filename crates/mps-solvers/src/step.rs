@@ -1,4 +1,4 @@
-//! The composed semi-implicit MPS step (SPEC 3.1 steps 1-4, 3.2 boundaries).
+//! The composed semi-implicit MPS step (Koshizuka & Oka 1996; docs/theory.md).
 //!
 //! One call of [`SemiImplicitStep::step`] advances the particles by `dt`:
 //!

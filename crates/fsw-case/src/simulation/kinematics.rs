@@ -37,7 +37,7 @@ enum Mover {
 
 /// [`WallMotion`] of an FSW scene: edge particles at rest; tool particles with the rigid-body
 /// velocity `v e_x + omega a x (x - o(t))` ([`ToolMotion::rigid_velocity`]), plus the thread
-/// velocity `pitch n_s` along the axis ([`ToolMotion::thread_velocity`], SPEC §1) on
+/// velocity `pitch n_s` along the axis ([`ToolMotion::thread_velocity`], the paper, eq. 15) on
 /// [`ToolPart::ProbeLateral`] particles; positions follow the exact rigid motion
 /// ([`ToolMotion::to_tool`] at `t`, [`ToolMotion::to_world`] at `t + dt`), so the tool keeps
 /// its shape to rounding however many steps it turns.

@@ -1,4 +1,4 @@
-//! The coupled FSW step (SPEC §1, §3): the workpiece as a highly viscous fluid whose viscosity
+//! The coupled FSW step (the paper, eqs. 1-15; docs/fsw.md): the workpiece as a highly viscous fluid whose viscosity
 //! follows the flow-stress law, driven by the rigid, rotating and traversing tool, with plastic
 //! heating and conduction in tool and workpiece.
 //!
@@ -100,7 +100,7 @@ impl SolverChoice {
     }
 }
 
-/// The PPE source of an FSW run (SPEC §3.1 step 3).
+/// The PPE source of an FSW run (docs/theory.md, the projection step).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum FswPressureSource {
     /// Number-density source (Koshizuka & Oka), `b = -gamma (rho/dt^2)(n* - n0)/n0`.
@@ -160,7 +160,7 @@ pub struct FswPhysics {
     /// Ambient and initial temperature `T_inf`, K. Paper: 293.
     pub ambient: f64,
     /// Time scheme of the heat step. Default forward Euler: `alpha dt / l0^2` is about 0.04 at
-    /// the paper's step (SPEC §3.3), well inside its limit, which the solver checks every step.
+    /// the paper's step (docs/thermal.md), well inside its limit, which the solver checks every step.
     pub heat_scheme: TimeScheme,
     /// Compressibility `1/K` on the PPE diagonal, 1/Pa. Default `1/70 GPa` (aluminium's bulk
     /// modulus): keeps the PPE well posed where a cluster of particles touches no free surface
@@ -236,7 +236,7 @@ impl std::fmt::Debug for FswMaterials {
 }
 
 impl FswMaterials {
-    /// The paper's materials (SPEC §2): A1100 with the Sellars–Tegart viscosity and its
+    /// The paper's materials (paper Tables 1-2; docs/materials.md): A1100 with the Sellars–Tegart viscosity and its
     /// documented regularisation, the paper's tool, `beta = 0.9`; properties at `ambient` (K).
     pub fn paper(ambient: f64) -> Self {
         use materials::ThermalProperties;
@@ -428,6 +428,26 @@ type Step<const D: usize> = SemiImplicitStep<
 
 /// The coupled FSW simulation over a [`Scene`]: particle state, temperature, viscosity and the
 /// step pipeline (see the [module docs](self)).
+///
+/// Built from a scene file by [`volume_simulation`](crate::volume_simulation) (3-D) or
+/// [`plan_view_simulation`](crate::plan_view_simulation) (2-D), or from a [`Scene`] by
+/// [`FswSimulation::new`]; each [`step`](Self::step) advances one time step and reports the
+/// tool loads, powers and solver work:
+///
+/// ```
+/// use fsw_case::{plan_view_simulation, SceneConfig};
+///
+/// let text = include_str!("../../../../scenes/plan_view.toml");
+/// let scene = SceneConfig::parse(text, "plan_view.toml")?.validate("plan_view.toml")?;
+/// let mut sim = plan_view_simulation(&scene)?;
+/// let report = sim.step()?;
+/// assert!(report.mps.time > 0.0);
+/// // Torque on the tool (N m per m of thickness in 2-D) and the hottest particle (K).
+/// let _torque = report.loads.torque;
+/// let peak = sim.temperature().iter().cloned().fold(f64::MIN, f64::max);
+/// assert!(peak >= scene.physics.ambient - 1e-9);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub struct FswSimulation<const D: usize> {
     step: Step<D>,
     particles: Particles<D>,

@@ -1,4 +1,4 @@
-//! Heat conduction on MPS particles: `rho c_p DT/Dt = div(k grad T) + Q` (SPEC §1, §3.3).
+//! Heat conduction on MPS particles: `rho c_p DT/Dt = div(k grad T) + Q` (the paper, eq. 9; docs/thermal.md).
 //!
 //! # Discretisation
 //!

@@ -19,7 +19,7 @@ type FieldCheck<'a> = (&'static str, &'a [f64], fn(f64) -> bool, &'static str);
 /// Meaning in the heat equation `C_i dT_i/dt = <div(k grad T)>_i + Q_i - g_i (T_i - T_inf)`:
 ///
 /// - `k_i` enters the variable-coefficient MPS Laplacian with the harmonic mean
-///   `k_ij = 2 k_i k_j / (k_i + k_j)` (tool-workpiece contact, SPEC §3.3);
+///   `k_ij = 2 k_i k_j / (k_i + k_j)` (tool-workpiece contact, docs/thermal.md);
 /// - `h_i` is the air heat-transfer coefficient on a surface particle, zero inside the body.
 ///   It becomes the volumetric sink `g_i = h_i / l0` (face `l0^(D-1)` over volume `l0^D`).
 ///   A particle with `m` faces exposed to air (a corner of a box) should carry `m h`;

@@ -55,7 +55,7 @@ impl Factor {
 /// A non-positive pivot is [`SolverError::NotPositiveDefinite`]. The initial content of `x` is
 /// ignored.
 ///
-/// Memory: fill-in makes this expensive in 3-D (see `shared/notes/faer.md`: about 1.4 GB and 10-23 s
+/// Memory: fill-in makes this expensive in 3-D (measured: about 1.4 GB and 10-23 s
 /// for a 69k-unknown MPS pressure matrix); use it for 2-D, small systems and as the test oracle.
 pub struct DirectCholesky {
     /// Tolerance of the residual check (`max_iterations` is not used; see `max_refinements`).

@@ -1,4 +1,4 @@
-//! The viscous + body-force prediction of the semi-implicit MPS step (SPEC 3.1 step 1, 3.4).
+//! The viscous + body-force prediction of the semi-implicit MPS step (Koshizuka & Oka 1996; docs/theory.md).
 //!
 //! Every implementation of [`ViscousTerm`] overwrites the free particles' velocity `u^k` with the
 //! predicted velocity `u*`:
@@ -8,7 +8,7 @@
 //! - [`ImplicitViscosity`]: per velocity component, backward Euler
 //!   `(rho_i/dt) u*_i - <div(eta grad u*)>_i = (rho_i/dt) u_i + rho_i g`.
 //!
-//! The viscous operator is the variable-coefficient MPS Laplacian (SPEC 3, 3.4)
+//! The viscous operator is the variable-coefficient MPS Laplacian (docs/theory.md)
 //! `<div(eta grad u)>_i = sum_j a_ij (u_j - u_i)`, `a_ij = (2d/(lambda n0)) eta_ij w_ij`, with the
 //! harmonic mean `eta_ij = 2 eta_i eta_j / (eta_i + eta_j)` of the per-particle dynamic viscosity
 //! (Pa s), so `a_ij = a_ji` and the implicit matrix (diagonal `rho_i/dt + sum_j a_ij`, off-diagonal
@@ -78,7 +78,7 @@ pub struct ViscousStats {
     pub seconds: f64,
 }
 
-/// Viscous + body-force prediction u* from u^k (SPEC 3.1 step 1).
+/// Viscous + body-force prediction u* from u^k (docs/theory.md, the projection step).
 pub trait ViscousTerm<const D: usize> {
     /// Overwrites `u` (m/s, one per particle) with the predicted velocity u*. `fixed[i] == true`
     /// marks particles whose velocity is prescribed (walls, tool): their `u[i]` is the prescribed
@@ -503,7 +503,7 @@ pub enum ViscousWarmStart {
     PreviousPrediction,
 }
 
-/// Implicit (backward Euler) viscosity, the paper's scheme (SPEC 3.1 step 1): for every velocity
+/// Implicit (backward Euler) viscosity, the paper's scheme (docs/theory.md, the projection step): for every velocity
 /// component `c`,
 ///
 /// ```text
