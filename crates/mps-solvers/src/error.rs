@@ -54,6 +54,17 @@ pub enum StepError {
         /// The limit (m/s).
         limit: f64,
     },
+    /// An incompressible (zero compressibility) fluid with no free-surface particle: the PPE
+    /// has no pressure reference, so no pressure could be computed.
+    #[error(
+        "the pressure Poisson equation has no reference: all {unknowns} fluid and wall particles lie in a closed \
+         domain without a free surface and the compressibility is 0; set \
+         PressureSettings::compressibility to the fluid's 1/K (1/Pa) or leave a free surface"
+    )]
+    ClosedDomain {
+        /// Number of PPE unknowns (fluid and wall particles) without a path to the surface.
+        unknowns: usize,
+    },
     /// A configuration parameter out of range.
     #[error("invalid parameter {name} = {value}: {hint}")]
     InvalidParameter {

@@ -25,8 +25,7 @@
 
 use crate::error::{check_len, StepError};
 use crate::linear::{
-    assemble_stencil, CsrMatrix, KnownValues, LinearSolver, SlabPartition, SolverSettings,
-    StencilRows, UnknownMap,
+    assemble_stencil, CsrMatrix, KnownValues, LinearSolver, SlabPartition, StencilRows, UnknownMap,
 };
 use crate::particles::ParticleKind;
 use mps_kernels::{filter_within, NeighborList, OperatorContext, WeightFunction};
@@ -334,6 +333,15 @@ impl PressureSystem {
                     isolated += 1;
                 }
             }
+            // Every fluid particle cut off from the surface: an incompressible closed domain has
+            // no pressure reference, and P = 0 everywhere would silently drop the projection.
+            let any_surface = surface
+                .iter()
+                .zip(kind)
+                .any(|(&s, &k)| s && k != ParticleKind::Dummy);
+            if isolated > 0 && !any_surface && !self.candidate.iter().any(|&c| c) {
+                return Err(StepError::ClosedDomain { unknowns: isolated });
+            }
         }
         let candidate = &self.candidate;
         let partition = SlabPartition::slabs(ctx.positions(), |i| candidate[i], r_e * (1.0 + 1e-9));
@@ -393,11 +401,4 @@ impl PressureSystem {
             solve_seconds,
         })
     }
-}
-
-/// Recommended settings for the pressure solver: relative tolerance `1e-6` (warm-started from the
-/// previous step; the number-density source is itself only first-order accurate, so solving to
-/// machine precision buys nothing), iteration cap 10 000.
-pub fn recommended_solver_settings() -> SolverSettings {
-    SolverSettings::with_relative_tolerance(1e-6)
 }
