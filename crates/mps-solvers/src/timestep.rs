@@ -1,5 +1,5 @@
-//! Time-step limits: the advective CFL limit, the explicit viscous (diffusion) limit, and an
-//! adaptive time-step chooser.
+//! Time-step limits: the advective CFL limit and the explicit viscous (diffusion) limit (the
+//! step's own chooser, `TimeStepControl`, applies them).
 //!
 //! # CFL (advection) limit
 //! `dt <= C l0 / u_max` with the Courant number `C` ([`DEFAULT_COURANT`] = 0.2), `l0` the
@@ -173,109 +173,6 @@ pub fn check_explicit_viscous(dt: f64, rate: f64, max_number: f64) -> Result<(),
     })
 }
 
-/// Which limit set the time step chosen by [`AdaptiveTimeStep::choose`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum TimeStepLimit {
-    /// The user's maximum `dt_max`.
-    Maximum,
-    /// The CFL limit.
-    Cfl,
-    /// The explicit viscous limit.
-    Viscous,
-    /// The growth cap relative to the previous step.
-    Growth,
-}
-
-/// Adaptive time-step chooser:
-/// `dt = min(dt_max, courant l0 / u_max, viscous_safety / viscous_rate, max_growth dt_prev)`;
-/// a result below `dt_min` is [`StepError::StabilityLimit`] (the run would stall).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct AdaptiveTimeStep {
-    /// Largest step (s).
-    pub dt_max: f64,
-    /// Smallest acceptable step (s).
-    pub dt_min: f64,
-    /// Courant number `C` (default [`DEFAULT_COURANT`]).
-    pub courant: f64,
-    /// Fraction of the explicit viscous limit used (default 0.9); only applied when a viscous rate
-    /// is given (explicit viscosity).
-    pub viscous_safety: f64,
-    /// Largest ratio `dt / dt_prev` (default 1.2).
-    pub max_growth: f64,
-}
-
-impl AdaptiveTimeStep {
-    /// Chooser with the given bounds (s) and the default Courant number, safety and growth.
-    pub fn new(dt_min: f64, dt_max: f64) -> Self {
-        Self {
-            dt_max,
-            dt_min,
-            courant: DEFAULT_COURANT,
-            viscous_safety: 0.9,
-            max_growth: 1.2,
-        }
-    }
-
-    /// Chooses `dt` (s) for spacing `l0` (m), largest speed `u_max` (m/s), the viscous rate
-    /// (1/s, [`viscous_rate`]; `None` for implicit or no viscosity) and the previous step (s).
-    pub fn choose(
-        &self,
-        l0: f64,
-        u_max: f64,
-        viscous_rate: Option<f64>,
-        dt_prev: Option<f64>,
-    ) -> Result<(f64, TimeStepLimit), StepError> {
-        positive("dt_max", self.dt_max)?;
-        positive("dt_min", self.dt_min)?;
-        positive("max_growth", self.max_growth)?;
-        positive("viscous_safety", self.viscous_safety)?;
-        let mut dt = self.dt_max;
-        let mut by = TimeStepLimit::Maximum;
-        let cfl = cfl_max_dt(l0, u_max, self.courant)?;
-        if cfl < dt {
-            dt = cfl;
-            by = TimeStepLimit::Cfl;
-        }
-        if let Some(rate) = viscous_rate {
-            let v = explicit_viscous_max_dt(rate, self.viscous_safety);
-            if v < dt {
-                dt = v;
-                by = TimeStepLimit::Viscous;
-            }
-        }
-        if let Some(prev) = dt_prev {
-            positive("previous dt", prev)?;
-            if self.max_growth * prev < dt {
-                dt = self.max_growth * prev;
-                by = TimeStepLimit::Growth;
-            }
-        }
-        if dt < self.dt_min {
-            let (limit, value) = match by {
-                TimeStepLimit::Viscous => (
-                    VISCOUS_LIMIT_NAME,
-                    self.dt_min * viscous_rate.unwrap_or(0.0),
-                ),
-                _ => (CFL_LIMIT_NAME, u_max * self.dt_min / l0),
-            };
-            let max = match by {
-                TimeStepLimit::Viscous => self.viscous_safety,
-                _ => self.courant,
-            };
-            return Err(StepError::StabilityLimit {
-                limit,
-                value,
-                max,
-                hint: format!(
-                    "the admissible dt {dt:.4e} s is below dt_min {:.4e} s: lower dt_min, or use implicit viscosity",
-                    self.dt_min
-                ),
-            });
-        }
-        Ok((dt, by))
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -294,24 +191,5 @@ mod tests {
             check_explicit_viscous(2.0, 1.0, 1.0),
             Err(StepError::StabilityLimit { value, max, .. }) if value == 2.0 && max == 1.0
         ));
-        let a = AdaptiveTimeStep::new(1e-8, 1e-2);
-        assert_eq!(
-            a.choose(1e-3, 0.0, None, None),
-            Ok((1e-2, TimeStepLimit::Maximum))
-        );
-        assert_eq!(
-            a.choose(1e-3, 1.0, None, None),
-            Ok((2e-4, TimeStepLimit::Cfl))
-        );
-        let (dt, by) = a
-            .choose(1e-3, 1.0, Some(1e5), None)
-            .unwrap_or((0.0, TimeStepLimit::Maximum));
-        assert_eq!(by, TimeStepLimit::Viscous);
-        assert!((dt - 9e-6).abs() < 1e-18);
-        assert!(a.choose(1e-3, 1.0, Some(1e9), None).is_err());
-        assert_eq!(
-            a.choose(1e-3, 0.0, None, Some(1e-3)).map(|x| x.1),
-            Ok(TimeStepLimit::Growth)
-        );
     }
 }
