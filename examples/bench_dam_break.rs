@@ -13,73 +13,12 @@
 //! Prints ms/step (mean over the run, whole step), PPE unknowns and iterations per step, and the
 //! front position.
 
-use mps_fsw::mps_kernels::{InverseDistance, MinimumValue, StandardGradient};
-use mps_fsw::mps_solvers::linear::{DirectCholesky, LinearSolver, Pcg, SolverSettings};
-use mps_fsw::mps_solvers::*;
-use nalgebra::Vector2;
+#[path = "common/dam_break.rs"]
+mod dam_break;
 
-struct Row {
-    ms: f64,
-    iters: f64,
-    unknowns: f64,
-    solve_ms: f64,
-    front: f64,
-    steps: u64,
-}
-
-fn run<L: LinearSolver>(l0: f64, t_end: f64, solver: L) -> Result<(Particles<2>, Row), StepError> {
-    let nodes = |len: f64| (len / l0).round() as usize + 1;
-    let mut p = Particles::<2>::tank(
-        l0,
-        [nodes(1.0), nodes(0.6)],
-        [nodes(0.25), nodes(0.5)],
-        2,
-        2,
-    )?;
-    let dt = 1e-3 * l0 / 0.025;
-    let mut cfg = StepConfig::new(
-        l0,
-        1000.0,
-        Vector2::new(0.0, -9.81),
-        TimeStepControl::Fixed(dt),
-    );
-    cfg.pressure.compressibility = 0.45e-9;
-    cfg.collision = Some(Collision::default());
-    let mut step = SemiImplicitStep::new(
-        cfg,
-        InverseDistance,
-        ExplicitViscosity::uniform(p.len(), 1000.0 * 1e-6),
-        NumberDensitySource { relaxation: 0.2 },
-        MinimumValue(StandardGradient),
-        solver,
-        StaticWalls,
-    )?;
-    let (mut iters, mut unknowns, mut solve) = (0usize, 0usize, 0.0);
-    let start = std::time::Instant::now();
-    while step.time() < t_end - 0.5 * dt {
-        let r = step.step(&mut p)?;
-        iters += r.pressure.iterations;
-        unknowns += r.pressure.unknowns;
-        solve += r.pressure.solve_seconds;
-    }
-    let steps = step.steps();
-    let xmax = (0..p.len())
-        .filter(|&i| p.kind[i] == ParticleKind::Fluid)
-        .map(|i| p.position[i].x)
-        .fold(f64::MIN, f64::max);
-    let s = steps as f64;
-    Ok((
-        p,
-        Row {
-            ms: 1e3 * start.elapsed().as_secs_f64() / s,
-            iters: iters as f64 / s,
-            unknowns: unknowns as f64 / s,
-            solve_ms: 1e3 * solve / s,
-            front: xmax,
-            steps,
-        },
-    ))
-}
+use dam_break::run;
+use mps_fsw::mps_solvers::linear::{DirectCholesky, Pcg, SolverSettings};
+use mps_fsw::mps_solvers::ParticleKind;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<f64> = std::env::args()
