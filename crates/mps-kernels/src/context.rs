@@ -1,8 +1,13 @@
 //! The operator context: positions, neighbour list, weight function and lattice constants.
+//!
+//! On a list built in a periodic box ([`NeighborList::periods`]) every displacement is the
+//! minimum image (see [`crate::periodic`]); a non-periodic list costs one predictable branch per
+//! pair.
 
 use crate::error::{check_len, check_radius, KernelError, Result};
 use crate::lattice::LatticeConstants;
 use crate::neighbor::NeighborList;
+use crate::periodic::minimum_image;
 use crate::weight::WeightFunction;
 use nalgebra::SVector;
 
@@ -19,6 +24,8 @@ pub struct OperatorContext<'a, const D: usize, W: WeightFunction> {
     r_e: f64,
     n0: f64,
     lambda: f64,
+    /// Periods of a periodic list (0 on non-periodic axes).
+    periods: Option<SVector<f64, D>>,
 }
 
 /// One neighbour pair seen from particle `i`.
@@ -61,6 +68,17 @@ impl<'a, const D: usize, W: WeightFunction> OperatorContext<'a, D, W> {
                 hint: "use LatticeConstants::compute for the weight, r_e and l0 of the scene",
             });
         }
+        let periods = match list.periods() {
+            None => None,
+            Some(p) if p.len() == D => Some(SVector::<f64, D>::from_fn(|k, _| p[k])),
+            Some(p) => {
+                return Err(KernelError::InvalidParameter {
+                    name: "neighbour list periods",
+                    value: format!("{p:?}"),
+                    hint: "the list was built in a box of another dimension",
+                })
+            }
+        };
         Ok(Self {
             positions,
             list,
@@ -68,6 +86,7 @@ impl<'a, const D: usize, W: WeightFunction> OperatorContext<'a, D, W> {
             r_e,
             n0: constants.n0,
             lambda: constants.lambda,
+            periods,
         })
     }
 
@@ -103,6 +122,20 @@ impl<'a, const D: usize, W: WeightFunction> OperatorContext<'a, D, W> {
     pub fn lambda(&self) -> f64 {
         self.lambda
     }
+    /// Periods `L_k` (m, 0 on non-periodic axes) of a periodic list, `None` otherwise.
+    pub fn periods(&self) -> Option<&SVector<f64, D>> {
+        self.periods.as_ref()
+    }
+
+    /// Displacement `r_ij = x_j - x_i` (m), the minimum image on a periodic list.
+    #[inline]
+    pub fn displacement(&self, i: usize, j: usize) -> SVector<f64, D> {
+        let r_ij = self.positions[j] - self.positions[i];
+        match &self.periods {
+            None => r_ij,
+            Some(l) => minimum_image(&r_ij, l),
+        }
+    }
 
     /// Weight of a pair at distance `r` (m): `w(r)` for `0 < r <= r_e`, zero otherwise
     /// (coincident particles carry no weight: their direction is undefined).
@@ -119,9 +152,15 @@ impl<'a, const D: usize, W: WeightFunction> OperatorContext<'a, D, W> {
     #[inline]
     pub fn pairs(&self, i: usize) -> impl Iterator<Item = Pair<D>> + '_ {
         let xi = self.positions[i];
+        // A copy in the closure: the test below is loop-invariant (predictable, and hoisted by
+        // the optimiser where it can).
+        let periods = self.periods;
         self.list.neighbors(i).iter().map(move |&j| {
             let j = j as usize;
-            let r_ij = self.positions[j] - xi;
+            let mut r_ij = self.positions[j] - xi;
+            if let Some(l) = &periods {
+                r_ij = minimum_image(&r_ij, l);
+            }
             let r = r_ij.norm();
             Pair {
                 j,

@@ -7,7 +7,8 @@
 //! - [`lattice`]: regular lattices and the reference constants `n0`, `lambda`;
 //! - [`neighbor`]: a parallel cell-linked-list search producing a compact (CSR)
 //!   [`NeighborList`], a locality [`Permutation`], and a skinned [`VerletNeighbors`] list that
-//!   rebuilds only when particles have moved far enough;
+//!   rebuilds only when particles have moved far enough; optional [`periodic`] boxes
+//!   ([`PeriodicBox`]: wrapped cells, minimum-image pairs);
 //! - [`density`]: number density `n_i`;
 //! - [`gradient`]: gradient schemes behind [`GradientScheme`] (standard, minimum-value,
 //!   corrected, least squares);
@@ -42,6 +43,7 @@ pub mod laplacian;
 pub mod lattice;
 mod least_squares;
 pub mod neighbor;
+pub mod periodic;
 pub mod permutation;
 pub mod stencil;
 pub mod vector_ops;
@@ -61,6 +63,7 @@ pub use laplacian::{
 };
 pub use lattice::{regular_lattice, LatticeConstants};
 pub use neighbor::{brute_force_neighbors, NeighborList, NeighborSearch};
+pub use periodic::PeriodicBox;
 pub use permutation::Permutation;
 pub use stencil::{Stencil, StencilRow};
 pub use vector_ops::{

@@ -5,8 +5,15 @@
 //! by cell (stable, so the order is deterministic), their positions copied into cell order for
 //! cache-friendly traversal, and rows are filled in parallel in fixed-size chunks whose layout does
 //! not depend on the thread count: the same input gives the same list on any number of threads.
+//!
+//! **Periodic boxes** ([`NeighborSearch::with_periodic`]): along a periodic axis the grid spans
+//! the period exactly (`floor(L / radius)` cells, at least 3), positions are wrapped into the box
+//! for binning, the stencil's cells wrap around, and pair distances are minimum-image distances
+//! (see [`crate::periodic`]). The list records its periods so that operators use the same
+//! convention. Non-periodic searches take the original code path (one branch per row).
 
 use crate::error::{check_len, check_radius, KernelError, Result};
+use crate::periodic::PeriodicBox;
 use crate::permutation::Permutation;
 use nalgebra::SVector;
 use rayon::prelude::*;
@@ -22,6 +29,8 @@ pub struct NeighborList {
     offsets: Vec<usize>,
     indices: Vec<u32>,
     distances: Vec<f64>,
+    /// Periods (m) of a periodic search, one per axis (0 = not periodic); empty otherwise.
+    periods: Vec<f64>,
 }
 
 impl NeighborList {
@@ -68,6 +77,13 @@ impl NeighborList {
     pub fn neighbor_distances(&self, i: usize) -> &[f64] {
         &self.distances[self.row_range(i)]
     }
+    /// The periods `L_k` (m, 0 on non-periodic axes) when the list was built in a periodic box
+    /// ([`NeighborSearch::with_periodic`]): its distances are minimum-image distances, and
+    /// [`OperatorContext`](crate::OperatorContext) uses minimum-image displacements on it.
+    /// `None` for a non-periodic list.
+    pub fn periods(&self) -> Option<&[f64]> {
+        (!self.periods.is_empty()).then_some(&self.periods[..])
+    }
     /// Largest neighbour count of any row.
     pub fn max_row_len(&self) -> usize {
         self.offsets
@@ -103,6 +119,7 @@ impl NeighborList {
             offsets,
             indices,
             distances,
+            periods: Vec::new(),
         })
     }
 }
@@ -111,8 +128,11 @@ impl NeighborList {
 #[derive(Debug, Clone)]
 struct CellGrid<const D: usize> {
     min: [f64; D],
-    inv_h: f64,
+    /// Inverse cell edge per axis (1/m).
+    inv_h: [f64; D],
     dims: [usize; D],
+    /// Periodic box, if any.
+    periodic: Option<PeriodicBox<D>>,
     /// `cell_start[c]..cell_start[c + 1]` are the sorted slots of cell `c`.
     cell_start: Vec<u32>,
     /// Original particle index of each sorted slot.
@@ -126,8 +146,9 @@ impl<const D: usize> Default for CellGrid<D> {
     fn default() -> Self {
         Self {
             min: [0.0; D],
-            inv_h: 1.0,
+            inv_h: [1.0; D],
             dims: [1; D],
+            periodic: None,
             cell_start: Vec::new(),
             sorted: Vec::new(),
             sorted_pos: Vec::new(),
@@ -141,7 +162,7 @@ impl<const D: usize> CellGrid<D> {
     fn coords(&self, p: &SVector<f64, D>) -> [usize; D] {
         let mut c = [0usize; D];
         for k in 0..D {
-            let v = ((p[k] - self.min[k]) * self.inv_h).max(0.0) as usize;
+            let v = ((p[k] - self.min[k]) * self.inv_h[k]).max(0.0) as usize;
             c[k] = v.min(self.dims[k] - 1);
         }
         c
@@ -156,10 +177,11 @@ impl<const D: usize> CellGrid<D> {
         id
     }
 
-    /// Bins `positions` into cells of edge at least `radius`.
+    /// Bins `positions` into cells of edge at least `radius` (wrapped into the periodic box, if
+    /// any: the sorted positions are then the wrapped ones).
     fn bin(&mut self, positions: &[SVector<f64, D>], radius: f64) -> Result<()> {
         let n = positions.len();
-        let (min, max) = positions
+        let (mut min, mut max) = positions
             .par_iter()
             .fold(
                 || ([f64::INFINITY; D], [f64::NEG_INFINITY; D]),
@@ -181,6 +203,12 @@ impl<const D: usize> CellGrid<D> {
                     (lo, hi)
                 },
             );
+        if let Some(b) = &self.periodic {
+            for k in (0..D).filter(|&k| b.is_periodic(k)) {
+                min[k] = b.lower()[k];
+                max[k] = b.lower()[k] + b.lengths()[k];
+            }
+        }
         // Cell edge: the radius, enlarged for very sparse clouds so that the number of cells
         // stays proportional to the number of particles (any edge >= radius is correct).
         let max_cells = (4 * n + 64) as f64;
@@ -195,9 +223,19 @@ impl<const D: usize> CellGrid<D> {
             h *= (cells / max_cells).powf(1.0 / D as f64).max(1.01);
         }
         self.min = min;
-        self.inv_h = 1.0 / h;
+        let inv_h = 1.0 / h;
         for k in 0..D {
-            self.dims[k] = (((max[k] - min[k]) * self.inv_h).floor() as usize + 1).max(1);
+            self.inv_h[k] = inv_h;
+            self.dims[k] = (((max[k] - min[k]) * inv_h).floor() as usize + 1).max(1);
+        }
+        if let Some(b) = &self.periodic {
+            // A periodic axis holds a whole number of cells (at least 3, so that the stencil's
+            // wrapped cells are distinct) of edge L / dims >= h >= radius.
+            for k in (0..D).filter(|&k| b.is_periodic(k)) {
+                let l = b.lengths()[k];
+                self.dims[k] = ((l / h).floor() as usize).max(3);
+                self.inv_h[k] = self.dims[k] as f64 / l;
+            }
         }
         let ncells: usize = self.dims.iter().product();
 
@@ -205,10 +243,16 @@ impl<const D: usize> CellGrid<D> {
         let mut cell_of = std::mem::take(&mut self.cell_of);
         cell_of.resize(n, 0);
         let grid = &*self;
-        cell_of
-            .par_iter_mut()
-            .zip(positions.par_iter())
-            .for_each(|(c, p)| *c = grid.linear(&grid.coords(p)) as u32);
+        match &self.periodic {
+            None => cell_of
+                .par_iter_mut()
+                .zip(positions.par_iter())
+                .for_each(|(c, p)| *c = grid.linear(&grid.coords(p)) as u32),
+            Some(b) => cell_of
+                .par_iter_mut()
+                .zip(positions.par_iter())
+                .for_each(|(c, p)| *c = grid.linear(&grid.coords(&b.wrap(p))) as u32),
+        }
         self.cell_of = cell_of;
 
         self.cell_start.clear();
@@ -227,9 +271,64 @@ impl<const D: usize> CellGrid<D> {
             *slot += 1;
         }
         self.sorted_pos.clear();
-        self.sorted_pos
-            .par_extend(self.sorted.par_iter().map(|&i| positions[i as usize]));
+        match &self.periodic {
+            None => self
+                .sorted_pos
+                .par_extend(self.sorted.par_iter().map(|&i| positions[i as usize])),
+            Some(b) => self.sorted_pos.par_extend(
+                self.sorted
+                    .par_iter()
+                    .map(|&i| b.wrap(&positions[i as usize])),
+            ),
+        }
         Ok(())
+    }
+
+    /// [`append_row`](Self::append_row) in a periodic box: `p` is the wrapped position, the
+    /// `3^D` stencil cells wrap around the periodic axes (visited one by one), and distances are
+    /// minimum-image distances.
+    fn append_row_periodic(
+        &self,
+        b: &PeriodicBox<D>,
+        i: u32,
+        p: &SVector<f64, D>,
+        r2max: f64,
+        indices: &mut Vec<u32>,
+        distances: &mut Vec<f64>,
+    ) {
+        let c = self.coords(p);
+        let lengths = b.lengths();
+        'cell: for m in 0..3usize.pow(D as u32) {
+            let mut rem = m;
+            let mut cc = c;
+            for k in 0..D {
+                let off = (rem % 3) as isize - 1;
+                rem /= 3;
+                let dim = self.dims[k] as isize;
+                let mut v = c[k] as isize + off;
+                if lengths[k] > 0.0 {
+                    v = v.rem_euclid(dim);
+                } else if v < 0 || v >= dim {
+                    continue 'cell;
+                }
+                cc[k] = v as usize;
+            }
+            let cell = self.linear(&cc);
+            let (start, end) = (
+                self.cell_start[cell] as usize,
+                self.cell_start[cell + 1] as usize,
+            );
+            for (&j, q) in self.sorted[start..end]
+                .iter()
+                .zip(&self.sorted_pos[start..end])
+            {
+                let r2 = crate::periodic::minimum_image(&(q - p), &lengths).norm_squared();
+                if r2 <= r2max && j != i {
+                    indices.push(j);
+                    distances.push(r2);
+                }
+            }
+        }
     }
 
     /// Appends every particle `j != i` with `|x_j - p|^2 <= r2max` to `indices`, and its
@@ -328,6 +427,27 @@ impl<const D: usize> NeighborSearch<D> {
         })
     }
 
+    /// The same search in the periodic box `b` (module docs). Every periodic length must be at
+    /// least 3 search radii.
+    pub fn with_periodic(mut self, b: PeriodicBox<D>) -> Result<Self> {
+        for k in (0..D).filter(|&k| b.is_periodic(k)) {
+            if b.lengths()[k] < 3.0 * self.radius {
+                return Err(KernelError::InvalidParameter {
+                    name: "periodic length",
+                    value: format!("{} m (axis {k})", b.lengths()[k]),
+                    hint: "each periodic length must be at least 3 times the search radius",
+                });
+            }
+        }
+        self.grid.periodic = Some(b);
+        Ok(self)
+    }
+
+    /// The periodic box, if any.
+    pub fn periodic(&self) -> Option<&PeriodicBox<D>> {
+        self.grid.periodic.as_ref()
+    }
+
     /// Search radius (m).
     pub fn radius(&self) -> f64 {
         self.radius
@@ -360,13 +480,23 @@ impl<const D: usize> NeighborSearch<D> {
             let rows = c * CHUNK_ROWS..((c + 1) * CHUNK_ROWS).min(n);
             for i in rows {
                 let before = buf.indices.len();
-                grid.append_row(
-                    i as u32,
-                    &positions[i],
-                    r2max,
-                    &mut buf.indices,
-                    &mut buf.distances,
-                );
+                match &grid.periodic {
+                    None => grid.append_row(
+                        i as u32,
+                        &positions[i],
+                        r2max,
+                        &mut buf.indices,
+                        &mut buf.distances,
+                    ),
+                    Some(b) => grid.append_row_periodic(
+                        b,
+                        i as u32,
+                        &b.wrap(&positions[i]),
+                        r2max,
+                        &mut buf.indices,
+                        &mut buf.distances,
+                    ),
+                }
                 for d in &mut buf.distances[before..] {
                     *d = d.sqrt();
                 }
@@ -379,6 +509,10 @@ impl<const D: usize> NeighborSearch<D> {
             return Err(KernelError::IndexOverflow("the number of neighbour pairs"));
         }
         list.radius = self.radius;
+        list.periods.clear();
+        if let Some(b) = &self.grid.periodic {
+            list.periods.extend(b.lengths().iter());
+        }
         list.offsets.clear();
         list.offsets.reserve(n + 1);
         list.offsets.push(0);

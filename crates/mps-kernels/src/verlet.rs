@@ -7,9 +7,13 @@
 //! `cutoff`. Operators recompute distances from the current positions and the weight vanishes
 //! beyond `r_e <= cutoff`, so the extra pairs cost time, not accuracy. The stored
 //! [`NeighborList::distances`] are those of the last build.
+//!
+//! In a periodic box ([`VerletNeighbors::with_periodic`]) displacements are minimum-image
+//! displacements, so a particle wrapped back into the box does not count as having moved `L`.
 
 use crate::error::{check_radius, KernelError, Result};
 use crate::neighbor::{NeighborList, NeighborSearch};
+use crate::periodic::PeriodicBox;
 use nalgebra::SVector;
 use rayon::prelude::*;
 
@@ -45,14 +49,26 @@ impl<const D: usize> VerletNeighbors<D> {
         })
     }
 
+    /// The same list in the periodic box `b` (see [`NeighborSearch::with_periodic`]; every
+    /// periodic length must be at least 3 times `cutoff + skin`).
+    pub fn with_periodic(mut self, b: PeriodicBox<D>) -> Result<Self> {
+        self.search = self.search.with_periodic(b)?;
+        Ok(self)
+    }
+
     /// Makes the list valid for `positions`; returns `true` when it had to rebuild.
     pub fn update(&mut self, positions: &[SVector<f64, D>]) -> Result<bool> {
+        let periodic = self.search.periodic().copied();
         let stale = positions.len() != self.reference.len() || {
-            let max2 = positions
-                .par_iter()
-                .zip(self.reference.par_iter())
-                .map(|(p, q)| (p - q).norm_squared())
-                .reduce(|| 0.0, f64::max);
+            let pairs = positions.par_iter().zip(self.reference.par_iter());
+            let max2 = match &periodic {
+                None => pairs
+                    .map(|(p, q)| (p - q).norm_squared())
+                    .reduce(|| 0.0, f64::max),
+                Some(b) => pairs
+                    .map(|(p, q)| b.minimum_image(&(p - q)).norm_squared())
+                    .reduce(|| 0.0, f64::max),
+            };
             // NaN positions must force a rebuild, which reports them.
             max2.is_nan() || 2.0 * max2.sqrt() > self.skin
         };

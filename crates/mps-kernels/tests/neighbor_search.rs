@@ -194,3 +194,131 @@ fn verlet_list_stays_complete_under_small_moves_and_rebuilds_when_needed() {
     assert!(rebuilt > 0 && rebuilt < 40, "rebuilt {rebuilt} times");
     assert!(VerletNeighbors::<3>::new(2.1, -1.0).is_err());
 }
+
+/// Reference `O(n^2)` periodic search: minimum-image distances, rows sorted by index.
+fn brute_force_periodic<const D: usize>(
+    pos: &[SVector<f64, D>],
+    radius: f64,
+    b: &PeriodicBox<D>,
+) -> Vec<Vec<(u32, f64)>> {
+    (0..pos.len())
+        .map(|i| {
+            (0..pos.len())
+                .filter(|&j| j != i)
+                .filter_map(|j| {
+                    let r = b.minimum_image(&(pos[j] - pos[i])).norm();
+                    (r <= radius).then_some((j as u32, r))
+                })
+                .collect()
+        })
+        .collect()
+}
+
+fn assert_periodic_matches<const D: usize>(
+    pos: &[SVector<f64, D>],
+    radius: f64,
+    b: PeriodicBox<D>,
+) {
+    let list = NeighborSearch::<D>::new(radius)
+        .unwrap()
+        .with_periodic(b)
+        .unwrap()
+        .build(pos)
+        .unwrap();
+    assert_eq!(list.periods().unwrap(), b.lengths().as_slice());
+    let truth = brute_force_periodic(pos, radius, &b);
+    for (i, want) in truth.iter().enumerate() {
+        let mut have: Vec<(u32, f64)> = list
+            .neighbors(i)
+            .iter()
+            .copied()
+            .zip(list.neighbor_distances(i).iter().copied())
+            .collect();
+        have.sort_by_key(|a| a.0);
+        assert_eq!(have.len(), want.len(), "row {i}");
+        for (h, w) in have.iter().zip(want) {
+            assert_eq!(h.0, w.0, "row {i}");
+            assert!(
+                (h.1 - w.1).abs() <= 1e-12 * (1.0 + w.1),
+                "row {i}: {h:?} vs {w:?}"
+            );
+        }
+    }
+}
+
+use mps_kernels::PeriodicBox;
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+
+    /// Points anywhere (also outside the box: they are wrapped), periodic on both axes or on x
+    /// only, radius up to a third of the shortest period.
+    #[test]
+    fn periodic_2d_matches_minimum_image_brute_force(
+        pos in cloud::<2>(250, 4.0),
+        frac in 0.05f64..0.333,
+        only_x in any::<bool>(),
+    ) {
+        let b = PeriodicBox::new(
+            SVector::<f64, 2>::new(-1.0, -2.0),
+            SVector::<f64, 2>::new(2.0, 1.5),
+            [true, !only_x],
+        ).unwrap();
+        assert_periodic_matches(&pos, frac * 3.0, b);
+    }
+
+    #[test]
+    fn periodic_3d_matches_minimum_image_brute_force(
+        pos in cloud::<3>(250, 2.0),
+        frac in 0.05f64..0.333,
+    ) {
+        let b = PeriodicBox::all(SVector::<f64, 3>::zeros(), SVector::<f64, 3>::new(2.0, 2.5, 3.0))
+            .unwrap();
+        assert_periodic_matches(&pos, frac * 2.0, b);
+    }
+}
+
+#[test]
+fn periodic_lattice_rows_are_all_full_and_short_boxes_are_refused() {
+    // A 10 x 10 lattice filling a periodic unit box: every particle has the 12 neighbours of the
+    // infinite lattice within 2.1 l0, also at the edges.
+    let l0 = 0.1;
+    let pos =
+        mps_kernels::regular_lattice::<2>([10, 10], l0, SVector::<f64, 2>::repeat(0.05)).unwrap();
+    let b = PeriodicBox::all(SVector::zeros(), SVector::<f64, 2>::repeat(1.0)).unwrap();
+    let list = NeighborSearch::<2>::new(2.1 * l0)
+        .unwrap()
+        .with_periodic(b)
+        .unwrap()
+        .build(&pos)
+        .unwrap();
+    for i in 0..pos.len() {
+        assert_eq!(list.neighbors(i).len(), 12, "row {i}");
+    }
+    assert!(matches!(
+        NeighborSearch::<2>::new(0.4).unwrap().with_periodic(b),
+        Err(KernelError::InvalidParameter { .. })
+    ));
+}
+
+#[test]
+fn periodic_verlet_list_does_not_rebuild_when_particles_wrap() {
+    use mps_kernels::VerletNeighbors;
+    let l0 = 0.1;
+    let mut pos =
+        mps_kernels::regular_lattice::<2>([10, 10], l0, SVector::<f64, 2>::repeat(0.099)).unwrap();
+    let b = PeriodicBox::all(SVector::zeros(), SVector::<f64, 2>::repeat(1.0)).unwrap();
+    let mut v = VerletNeighbors::<2>::new(2.1 * l0, 0.4 * l0)
+        .unwrap()
+        .with_periodic(b)
+        .unwrap();
+    assert!(v.update(&pos).unwrap());
+    // A uniform drift of 0.1 l0 carries the last column across x = 1; wrapped back, it has
+    // moved 0.1 l0 by the minimum image, not 1 m.
+    for p in &mut pos {
+        *p = b.wrap(&(*p + SVector::<f64, 2>::new(0.1 * l0, 0.0)));
+    }
+    assert!(pos.iter().any(|p| p.x < 0.02));
+    assert!(!v.update(&pos).unwrap());
+    assert_eq!(v.rebuilds(), 1);
+}

@@ -357,3 +357,62 @@ fn least_squares_direct_evaluation_matches_its_stencil() {
         assert!((gd[i] - from_stencil).norm() <= 1e-9 * (1.0 + from_stencil.norm()));
     }
 }
+
+/// On a periodic lattice the operators see the same neighbourhood at the box edges as inside:
+/// the gradient and Laplacian of `sin(2 pi x / L)` have the same relative error at every particle
+/// (within rounding of the lattice positions), every row's displacements sum to zero (a full,
+/// symmetric neighbourhood through the minimum image), and the number density is `n0`.
+#[test]
+fn periodic_operators_have_no_edge() {
+    use mps_kernels::PeriodicBox;
+    let (n, l0) = (24usize, 1.0 / 24.0);
+    let pos = regular_lattice::<2>([n, n], l0, nalgebra::Vector2::repeat(0.5 * l0)).unwrap();
+    let b = PeriodicBox::all(nalgebra::Vector2::zeros(), nalgebra::Vector2::repeat(1.0)).unwrap();
+    let re = 3.1 * l0;
+    let list = NeighborSearch::<2>::new(re)
+        .unwrap()
+        .with_periodic(b)
+        .unwrap()
+        .build(&pos)
+        .unwrap();
+    let c = LatticeConstants::compute::<2, _>(&InverseDistance, re, l0).unwrap();
+    let ctx = OperatorContext::new(&pos, &list, InverseDistance, re, c).unwrap();
+    assert!(ctx.periods().is_some());
+    let mut nd = vec![0.0; pos.len()];
+    number_density(&ctx, &mut nd).unwrap();
+    for v in &nd {
+        assert!((v - c.n0).abs() < 1e-9 * c.n0, "{v} vs {}", c.n0);
+    }
+    let k = 2.0 * std::f64::consts::PI;
+    let phi: Vec<f64> = pos.iter().map(|p| (k * p.x).sin()).collect();
+    let mut g = vec![nalgebra::Vector2::zeros(); pos.len()];
+    gradient(&ctx, &CorrectedGradient, &phi, &mut g).unwrap();
+    let mut lap = vec![0.0; pos.len()];
+    laplacian(&ctx, &StandardLaplacian, &phi, &mut lap).unwrap();
+    // Relative error of the amplitude, identical at every particle: the ratio to the exact
+    // derivative is one number over the whole box (the seam included).
+    let ratio_g: Vec<f64> = (0..pos.len())
+        .filter(|&i| (k * pos[i].x).cos().abs() > 0.5)
+        .map(|i| g[i].x / (k * (k * pos[i].x).cos()))
+        .collect();
+    let ratio_l: Vec<f64> = (0..pos.len())
+        .filter(|&i| (k * pos[i].x).sin().abs() > 0.5)
+        .map(|i| lap[i] / (-k * k * (k * pos[i].x).sin()))
+        .collect();
+    for r in [&ratio_g, &ratio_l] {
+        let (lo, hi) = r
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+        assert!(hi - lo < 1e-9, "spread {lo}..{hi}");
+        assert!((lo - 1.0).abs() < 0.03, "amplitude ratio {lo}");
+    }
+    // Every row is the full symmetric lattice neighbourhood, seam or not.
+    for i in 0..pos.len() {
+        let d: nalgebra::Vector2<f64> = ctx
+            .pairs(i)
+            .filter(|p| p.w > 0.0)
+            .fold(nalgebra::Vector2::zeros(), |a, p| a + p.r_ij);
+        assert!(d.norm() < 1e-12, "row {i} is not symmetric: {d}");
+        assert_eq!(ctx.displacement(i, i), nalgebra::Vector2::zeros());
+    }
+}
