@@ -44,7 +44,7 @@ fn run<L: LinearSolver>(l0: f64, t_end: f64, solver: L) -> Result<(Particles<2>,
         TimeStepControl::Fixed(dt),
     );
     cfg.pressure.compressibility = 0.45e-9;
-    cfg.collision = Some(Collision::default());
+    cfg.regularisation = ParticleRegularisation::Collision(Collision::default());
     let mut step = SemiImplicitStep::new(
         cfg,
         InverseDistance,

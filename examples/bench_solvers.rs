@@ -48,7 +48,7 @@ fn config<const D: usize>(l0: f64) -> StepConfig<D> {
     g[D - 1] = -9.81;
     let mut cfg = StepConfig::new(l0, 1000.0, g, TimeStepControl::Fixed(1e-3 * l0 / 0.025));
     cfg.pressure.compressibility = 0.45e-9;
-    cfg.collision = Some(Collision::default());
+    cfg.regularisation = ParticleRegularisation::Collision(Collision::default());
     cfg
 }
 

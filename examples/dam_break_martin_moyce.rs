@@ -68,7 +68,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         TimeStepControl::Fixed(dt),
     );
     cfg.pressure.compressibility = 0.45e-9;
-    cfg.collision = Some(Collision::default());
+    cfg.regularisation = ParticleRegularisation::Collision(Collision::default());
     let mut step = SemiImplicitStep::new(
         cfg,
         InverseDistance,

@@ -38,7 +38,7 @@ fn run<const D: usize>(
         cfg.r_e_laplacian = 2.1 * l0;
     }
     cfg.pressure.compressibility = 0.45e-9;
-    cfg.collision = Some(Collision::default());
+    cfg.regularisation = ParticleRegularisation::Collision(Collision::default());
     let mut step = SemiImplicitStep::new(
         cfg,
         InverseDistance,

@@ -112,17 +112,22 @@ impl<const D: usize> PeriodicBox<D> {
 }
 
 /// Minimum image of the displacement `d` (m) for periods `lengths` (m, 0 = not periodic):
-/// `d_k - L_k round(d_k / L_k)` on the periodic axes.
+/// `d_k - L_k round(d_k / L_k)` on the periodic axes (for `|d_k| < 2^51 L_k`; a tie rounds to
+/// even, so a displacement of exactly `L_k / 2` may keep either sign).
 #[inline]
 pub fn minimum_image<const D: usize>(
     d: &SVector<f64, D>,
     lengths: &SVector<f64, D>,
 ) -> SVector<f64, D> {
+    // Adding and subtracting 1.5 * 2^52 rounds to the nearest integer (ties to even) for
+    // |x| < 2^51 in two additions; f64::round is a library call on baseline x86-64.
+    const ROUND: f64 = 6_755_399_441_055_744.0;
     let mut r = *d;
     for k in 0..D {
         let l = lengths[k];
         if l > 0.0 {
-            r[k] -= l * (r[k] / l).round();
+            let m = (r[k] / l + ROUND) - ROUND;
+            r[k] -= l * m;
         }
     }
     r

@@ -14,8 +14,12 @@
 //!   [`PressureSource`] (number density, velocity divergence, Tanaka-Masunaga mixed), optional
 //!   artificial compressibility and negative-pressure clamping;
 //! - [`step`]: [`SemiImplicitStep`], the pipeline prediction -> `r*` -> `n*` -> PPE ->
-//!   correction, with Verlet neighbour lists, collisions, moving walls, fixed or CFL time step and
-//!   typed [`StepError`]s ([`error`]);
+//!   correction -> regularisation, with Verlet neighbour lists, moving walls, optional periodic
+//!   boxes, fixed or CFL time step and typed [`StepError`]s ([`error`]);
+//! - [`regularisation`]: what keeps the particle distribution usable, behind [`Regularisation`]:
+//!   none, collisions, Fickian particle shifting with free-surface treatment and Taylor
+//!   correction of the carried fields ([`CarriedFields`]);
+//! - [`taylor_green`]: the periodic 2-D Taylor–Green vortex, the check of the shifting;
 //! - [`viscous`]: the viscous + body-force prediction behind [`ViscousTerm`]: none, explicit
 //!   (refused beyond its stability limit), implicit (backward Euler, per-particle dynamic
 //!   viscosity `eta_i` with harmonic-mean coupling, PCG or direct);
@@ -29,8 +33,10 @@ pub mod heat;
 pub mod linear;
 pub mod particles;
 pub mod pressure;
+pub mod regularisation;
 pub mod step;
 pub mod surface;
+pub mod taylor_green;
 pub mod timestep;
 pub mod viscous;
 
@@ -40,8 +46,12 @@ pub use pressure::{
     MixedSource, NumberDensitySource, PressureSettings, PressureSource, PressureStats,
     PressureSystem, SourceInput, VelocityDivergenceSource,
 };
+pub use regularisation::{
+    CarriedFields, Collision, NoRegularisation, ParticleRegularisation, ParticleShifting,
+    Regularisation, RegularisationStats, ShiftCoefficient,
+};
 pub use step::{
-    set_wall_velocities, Collision, SemiImplicitStep, StaticWalls, StepConfig, StepReport,
+    set_wall_velocities, DivergenceScheme, SemiImplicitStep, StaticWalls, StepConfig, StepReport,
     TimeStepControl, WallMotion, WallVelocity,
 };
 pub use surface::{SecondaryCriterion, SurfaceDetection};

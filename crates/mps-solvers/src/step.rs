@@ -6,7 +6,8 @@
 //! 2. viscous + body-force prediction `u*` by the [`ViscousTerm`] (at `r^k`);
 //! 3. `r* = r^k + dt u*` (moving walls by [`WallMotion::advance`]: their prescribed velocity,
 //!    or an exact rigid motion);
-//! 4. optional anti-penetration ([`Collision`]) at `r*`;
+//! 4. the regularisation's first hook at `r*` ([`StepConfig::regularisation`]: collisions,
+//!    [`Collision`]);
 //! 5. number density `n*` (dummies included), free-surface detection ([`SurfaceDetection`]);
 //! 6. pressure Poisson equation with the chosen [`PressureSource`] ([`PressureSystem`]),
 //!    warm-started from the previous pressure;
@@ -14,7 +15,10 @@
 //!    [`GradientScheme`] ([`MinimumValue`](mps_kernels::MinimumValue) is the usual choice;
 //!    dummy particles are excluded from the gradient), `u^{k+1} = u* + u'`,
 //!    `r^{k+1} = r* + dt u'`;
-//! 8. checks: a NaN or infinite value is [`StepError::NonFinite`], a fluid speed above
+//! 8. the regularisation's second hook (particle shifting, [`ParticleShifting`], which also
+//!    corrects the caller's [`CarriedFields`]), then, in a periodic box
+//!    ([`StepConfig::periodic`]), positions wrapped into the box;
+//! 9. checks: a NaN or infinite value is [`StepError::NonFinite`], a fluid speed above
 //!    `runaway_courant * l0 / dt` is [`StepError::Runaway`], both naming the step and particle.
 //!
 //! **Neighbour lists** are Verlet lists: built with radius `max(r_e) + skin` and rebuilt only when
@@ -34,11 +38,18 @@ use crate::particles::{ParticleKind, Particles};
 use crate::pressure::{
     PressureSettings, PressureSource, PressureStats, PressureSystem, SourceInput,
 };
+pub use crate::regularisation::Collision;
+#[cfg(doc)]
+use crate::regularisation::ParticleShifting;
+use crate::regularisation::{
+    CarriedFields, ParticleRegularisation, Regularisation, RegularisationInput,
+    RegularisationStats, RegularisationWork,
+};
 use crate::surface::SurfaceDetection;
 use crate::viscous::{ViscousStats, ViscousTerm};
 use mps_kernels::{
-    divergence, number_density, GradientScheme, LatticeConstants, NeighborList, OperatorContext,
-    StandardGradient, VerletNeighbors, WeightFunction,
+    divergence, number_density, CorrectedGradient, GradientScheme, LatticeConstants, NeighborList,
+    OperatorContext, PeriodicBox, StandardGradient, VerletNeighbors, WeightFunction,
 };
 use nalgebra::SVector;
 use rayon::prelude::*;
@@ -127,28 +138,19 @@ pub enum TimeStepControl {
     },
 }
 
-/// Anti-penetration by pairwise collision (Koshizuka et al.; MPS-Basic): when two particles are
-/// closer than `distance * l0` and approach each other, the normal component of their relative
-/// velocity is reversed with restitution coefficient `e`:
-/// `u_i -= (1 + e) m_j/(m_i + m_j) ((u_i - u_j) . r_ij) r_ij / |r_ij|^2` with `r_ij = x_j - x_i`,
-/// equal masses between fluid particles and infinite mass for wall and dummy particles
-/// (`m_j/(m_i+m_j) = 1`). Velocities are updated from the pre-collision state of all particles
-/// (Jacobi style, deterministic) and positions are shifted by `dt` times the velocity change.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Collision {
-    /// Collision distance as a fraction of `l0`. Default 0.5.
-    pub distance: f64,
-    /// Coefficient of restitution `e` in `[0, 1]`. Default 0.2.
-    pub restitution: f64,
-}
-
-impl Default for Collision {
-    fn default() -> Self {
-        Self {
-            distance: 0.5,
-            restitution: 0.2,
-        }
-    }
+/// The stencil of the velocity divergence `<div u*>` of the pressure source (when the source
+/// needs it).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum DivergenceScheme {
+    /// The standard MPS divergence `(d/n0) sum_j (u_j - u_i) . r_ij w_ij / |r_ij|^2`
+    /// (Koshizuka & Oka 1996). The default.
+    #[default]
+    Standard,
+    /// The corrected divergence `sum_j (u_j - u_i) . C_i g_ij` ([`CorrectedGradient`], Khayyer
+    /// & Gotoh 2011): exact for linear velocity fields on any particle distribution, so a
+    /// divergence-free flow over a strained particle arrangement has no spurious source (the
+    /// standard form gives `tr(A M)` with `M` the anisotropic moment of the arrangement).
+    Corrected,
 }
 
 /// Parameters of the semi-implicit step (SI units).
@@ -174,8 +176,13 @@ pub struct StepConfig<const D: usize> {
     pub pressure: PressureSettings,
     /// Time-step control.
     pub time_step: TimeStepControl,
-    /// Anti-penetration, off when `None`.
-    pub collision: Option<Collision>,
+    /// Particle regularisation (none, collisions, shifting). Default none.
+    pub regularisation: ParticleRegularisation,
+    /// Periodic box (the Taylor–Green vortex): neighbours and displacements by the minimum
+    /// image, positions wrapped at the end of every step. Default `None`.
+    pub periodic: Option<PeriodicBox<D>>,
+    /// Stencil of the velocity divergence of the pressure source. Default standard.
+    pub divergence: DivergenceScheme,
     /// A fluid particle faster than `runaway_courant * l0 / dt` stops the run. Default 2.
     pub runaway_courant: f64,
     /// With a fixed `dt`: refuse a step whose Courant number `u_max dt / l0` exceeds this
@@ -186,7 +193,7 @@ pub struct StepConfig<const D: usize> {
 impl<const D: usize> StepConfig<D> {
     /// A configuration with the MPS-Basic choices: radii 3.1 / 2.1 / 3.1 `l0` (density / gradient /
     /// Laplacian), skin 0.3 `l0`, `beta = 0.97`, no compressibility, negative pressure clamped,
-    /// collisions off.
+    /// no regularisation, not periodic.
     pub fn new(l0: f64, rho: f64, gravity: SVector<f64, D>, time_step: TimeStepControl) -> Self {
         Self {
             l0,
@@ -199,7 +206,9 @@ impl<const D: usize> StepConfig<D> {
             surface: SurfaceDetection::default(),
             pressure: PressureSettings::default(),
             time_step,
-            collision: None,
+            regularisation: ParticleRegularisation::None,
+            periodic: None,
+            divergence: DivergenceScheme::Standard,
             runaway_courant: 2.0,
             max_courant: None,
         }
@@ -246,16 +255,7 @@ impl<const D: usize> StepConfig<D> {
                 }
             }
         }
-        if let Some(c) = self.collision {
-            check_positive("collision distance", c.distance)?;
-            if !(0.0..=1.0).contains(&c.restitution) {
-                return Err(StepError::InvalidParameter {
-                    name: "restitution",
-                    value: format!("{}", c.restitution),
-                    hint: "coefficient of restitution must be in [0, 1]",
-                });
-            }
-        }
+        Regularisation::<D>::validate(&self.regularisation)?;
         if let Some(c) = self.max_courant {
             check_positive("max_courant", c)?;
         }
@@ -274,10 +274,12 @@ pub struct StepReport {
     pub dt: f64,
     /// Largest fluid speed after the step (m/s).
     pub max_speed: f64,
-    /// Neighbour-list rebuilds during the step (0, 1 or 2).
+    /// Neighbour-list rebuilds during the step (0 to 3).
     pub rebuilds: usize,
     /// Particle pairs that collided (anti-penetration).
     pub collisions: usize,
+    /// What the regularisation did (collisions, shifts).
+    pub regularisation: RegularisationStats,
     /// Pressure solve statistics.
     pub pressure: PressureStats,
     /// Viscous prediction statistics.
@@ -313,6 +315,7 @@ pub struct SemiImplicitStep<const D: usize, W, V, S, G, L, M = StaticWalls> {
     div: Vec<f64>,
     p_grad: Vec<f64>,
     du: Vec<SVector<f64, D>>,
+    regularisation: RegularisationWork<D>,
     time: f64,
     step: u64,
 }
@@ -348,7 +351,10 @@ where
             c_density: c(config.r_e_density)?,
             c_gradient: c(config.r_e_gradient)?,
             c_laplacian: c(config.r_e_laplacian)?,
-            neighbors: VerletNeighbors::new(cutoff, config.skin)?,
+            neighbors: match config.periodic {
+                None => VerletNeighbors::new(cutoff, config.skin)?,
+                Some(b) => VerletNeighbors::new(cutoff, config.skin)?.with_periodic(b)?,
+            },
             pressure: PressureSystem::new(config.pressure),
             surface: Vec::new(),
             rho: Vec::new(),
@@ -356,6 +362,7 @@ where
             div: Vec::new(),
             p_grad: Vec::new(),
             du: Vec::new(),
+            regularisation: RegularisationWork::default(),
             time: 0.0,
             step: 0,
             config,
@@ -454,6 +461,16 @@ where
     /// Advances `particles` by one step; see the module documentation for the sequence.
     /// On error the particle state is partly updated and should be discarded.
     pub fn step(&mut self, p: &mut Particles<D>) -> Result<StepReport, StepError> {
+        self.step_with(p, &mut CarriedFields::new())
+    }
+
+    /// [`step`](Self::step) with extra per-particle fields (temperature, ...) that the
+    /// regularisation corrects when it moves particles (one value per particle each).
+    pub fn step_with(
+        &mut self,
+        p: &mut Particles<D>,
+        carried: &mut CarriedFields<'_, D>,
+    ) -> Result<StepReport, StepError> {
         let start = Instant::now();
         p.validate().map_err(|e| match e {
             StepError::NonFinite {
@@ -466,6 +483,7 @@ where
             e => e,
         })?;
         let n = p.len();
+        carried.validate(n)?;
         let cfg = self.config;
         let dt = self.choose_dt(p)?;
         self.rho.clear();
@@ -516,11 +534,20 @@ where
         }
         rebuilds += usize::from(self.ensure_list(&p.position)?);
 
-        // 4. anti-penetration.
-        let collisions = match cfg.collision {
-            Some(c) => self.collide(p, c, dt),
-            None => 0,
-        };
+        // 4. regularisation at r* (collisions).
+        let regularisation = cfg.regularisation.at_predicted_positions(
+            &RegularisationInput {
+                list: self.neighbors.list(),
+                weight: self.weight,
+                gradient: (cfg.r_e_gradient, self.c_gradient),
+                density: (cfg.r_e_density, self.c_density),
+                surface: None,
+                l0: cfg.l0,
+                dt,
+            },
+            p,
+            &mut self.regularisation,
+        )?;
 
         // 5. number density and free surface.
         let ctx_n = OperatorContext::new(
@@ -549,7 +576,14 @@ where
         )?;
         let div_u = if self.source.needs_divergence() {
             self.div.resize(n, 0.0);
-            divergence(&ctx_g, &StandardGradient, &p.velocity, &mut self.div)?;
+            match cfg.divergence {
+                DivergenceScheme::Standard => {
+                    divergence(&ctx_g, &StandardGradient, &p.velocity, &mut self.div)?
+                }
+                DivergenceScheme::Corrected => {
+                    divergence(&ctx_g, &CorrectedGradient, &p.velocity, &mut self.div)?
+                }
+            }
             Some(&self.div[..])
         } else {
             None
@@ -626,7 +660,32 @@ where
                 *x += du * dt;
             });
 
-        // 8. checks (sequential: the first offending particle is reported).
+        // 8. regularisation after the correction (shifting), periodic wrap.
+        let regularisation = if Regularisation::<D>::acts_after_correction(&cfg.regularisation) {
+            rebuilds += usize::from(self.ensure_list(&p.position)?);
+            let after = cfg.regularisation.after_correction(
+                &RegularisationInput {
+                    list: self.neighbors.list(),
+                    weight: self.weight,
+                    gradient: (cfg.r_e_gradient, self.c_gradient),
+                    density: (cfg.r_e_density, self.c_density),
+                    surface: Some(&self.surface),
+                    l0: cfg.l0,
+                    dt,
+                },
+                p,
+                carried,
+                &mut self.regularisation,
+            )?;
+            regularisation.merge(after)
+        } else {
+            regularisation
+        };
+        if let Some(b) = &cfg.periodic {
+            p.position.par_iter_mut().for_each(|x| *x = b.wrap(x));
+        }
+
+        // 9. checks (sequential: the first offending particle is reported).
         let limit = cfg.runaway_courant * cfg.l0 / dt;
         let mut max_speed: f64 = 0.0;
         for i in 0..n {
@@ -667,55 +726,11 @@ where
             dt,
             max_speed,
             rebuilds,
-            collisions,
+            collisions: regularisation.collisions,
+            regularisation,
             pressure,
             viscous,
             seconds: start.elapsed().as_secs_f64(),
         })
-    }
-
-    /// Pairwise collisions of fluid particles (see [`Collision`]); returns the number of pairs.
-    fn collide(&mut self, p: &mut Particles<D>, c: Collision, dt: f64) -> usize {
-        let cd2 = (c.distance * self.config.l0).powi(2);
-        let e = c.restitution;
-        let (pos, vel, kind) = (&p.position, &p.velocity, &p.kind);
-        let list = self.neighbors.list();
-        self.du.resize(p.len(), SVector::zeros());
-        let counts: Vec<usize> = self
-            .du
-            .par_iter_mut()
-            .enumerate()
-            .map(|(i, du)| {
-                *du = SVector::zeros();
-                if kind[i] != ParticleKind::Fluid {
-                    return 0;
-                }
-                let mut hits = 0;
-                for &j in list.neighbors(i) {
-                    let j = j as usize;
-                    let r = pos[j] - pos[i];
-                    let d2 = r.norm_squared();
-                    if d2 >= cd2 || d2 == 0.0 {
-                        continue;
-                    }
-                    let approach = (vel[i] - vel[j]).dot(&r);
-                    if approach > 0.0 {
-                        let mass = if kind[j].is_fixed() { 1.0 } else { 0.5 };
-                        *du -= r * ((1.0 + e) * mass * approach / d2);
-                        hits += 1;
-                    }
-                }
-                hits
-            })
-            .collect();
-        p.velocity
-            .par_iter_mut()
-            .zip(p.position.par_iter_mut())
-            .zip(self.du.par_iter())
-            .for_each(|((u, x), du)| {
-                *u += du;
-                *x += du * dt;
-            });
-        counts.iter().sum()
     }
 }

@@ -13,7 +13,7 @@ const RHO: f64 = 1000.0;
 fn config(l0: f64, dt: f64) -> StepConfig<2> {
     let mut c = StepConfig::new(l0, RHO, Vector2::new(0.0, -G), TimeStepControl::Fixed(dt));
     c.pressure.compressibility = 0.45e-9;
-    c.collision = Some(Collision::default());
+    c.regularisation = ParticleRegularisation::Collision(Collision::default());
     c
 }
 
