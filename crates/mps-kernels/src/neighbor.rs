@@ -92,6 +92,39 @@ impl NeighborList {
             .max()
             .unwrap_or(0)
     }
+    /// Takes the storage out (leaving an empty list), for reuse by a rebuild.
+    pub(crate) fn take_parts(&mut self) -> (Vec<usize>, Vec<u32>, Vec<f64>) {
+        (
+            std::mem::take(&mut self.offsets),
+            std::mem::take(&mut self.indices),
+            std::mem::take(&mut self.distances),
+        )
+    }
+
+    /// A list from parts built consistently by this crate (no checks).
+    pub(crate) fn from_trusted_parts(
+        radius: f64,
+        offsets: Vec<usize>,
+        indices: Vec<u32>,
+        distances: Vec<f64>,
+    ) -> Self {
+        Self {
+            radius,
+            offsets,
+            indices,
+            distances,
+            periods: Vec::new(),
+        }
+    }
+
+    /// The same list marked as built in a periodic box of `periods` (m, 0 on non-periodic axes;
+    /// empty for a non-periodic list): its distances must be minimum-image distances.
+    pub(crate) fn with_periods(mut self, periods: &[f64]) -> Self {
+        self.periods.clear();
+        self.periods.extend_from_slice(periods);
+        self
+    }
+
     /// Builds a list from raw CSR parts, checking their consistency.
     pub fn from_parts(
         radius: f64,
@@ -286,15 +319,14 @@ impl<const D: usize> CellGrid<D> {
 
     /// [`append_row`](Self::append_row) in a periodic box: `p` is the wrapped position, the
     /// `3^D` stencil cells wrap around the periodic axes (visited one by one), and distances are
-    /// minimum-image distances.
+    /// minimum-image distances. Same buffer convention as `append_row`.
     fn append_row_periodic(
         &self,
         b: &PeriodicBox<D>,
         i: u32,
         p: &SVector<f64, D>,
         r2max: f64,
-        indices: &mut Vec<u32>,
-        distances: &mut Vec<f64>,
+        buf: &mut ChunkBuf,
     ) {
         let c = self.coords(p);
         let lengths = b.lengths();
@@ -318,31 +350,31 @@ impl<const D: usize> CellGrid<D> {
                 self.cell_start[cell] as usize,
                 self.cell_start[cell + 1] as usize,
             );
+            let need = buf.len + (end - start);
+            if buf.indices.len() < need {
+                buf.indices.resize(need.next_power_of_two(), 0);
+                buf.distances.resize(need.next_power_of_two(), 0.0);
+            }
             for (&j, q) in self.sorted[start..end]
                 .iter()
                 .zip(&self.sorted_pos[start..end])
             {
                 let r2 = crate::periodic::minimum_image(&(q - p), &lengths).norm_squared();
                 if r2 <= r2max && j != i {
-                    indices.push(j);
-                    distances.push(r2);
+                    buf.indices[buf.len] = j;
+                    buf.distances[buf.len] = r2;
+                    buf.len += 1;
                 }
             }
         }
     }
 
-    /// Appends every particle `j != i` with `|x_j - p|^2 <= r2max` to `indices`, and its
-    /// distance to `distances`, in cell order. Branch-free inner loop: every candidate is
-    /// written, and the write position advances only for a hit.
+    /// Writes every particle `j != i` with `|x_j - p|^2 <= r2max` and its squared distance at
+    /// `buf.len` onwards, in cell order, and advances `buf.len`. Branch-free inner loop: every
+    /// candidate is written, and the write position advances only for a hit; the buffers are
+    /// kept at least `len + candidates` long (grown, never shrunk, so nothing is cleared per row).
     #[inline]
-    fn append_row(
-        &self,
-        i: u32,
-        p: &SVector<f64, D>,
-        r2max: f64,
-        indices: &mut Vec<u32>,
-        distances: &mut Vec<f64>,
-    ) {
+    fn append_row(&self, i: u32, p: &SVector<f64, D>, r2max: f64, buf: &mut ChunkBuf) {
         let c = self.coords(p);
         let lo0 = c[0].saturating_sub(1);
         let hi0 = (c[0] + 1).min(self.dims[0] - 1);
@@ -364,10 +396,12 @@ impl<const D: usize> CellGrid<D> {
             let start = self.cell_start[self.linear(&cc)] as usize;
             cc[0] = hi0;
             let end = self.cell_start[self.linear(&cc) + 1] as usize;
-            let base = indices.len();
-            indices.resize(base + (end - start), 0);
-            distances.resize(base + (end - start), 0.0);
-            let (idx, dist) = (&mut indices[base..], &mut distances[base..]);
+            let need = buf.len + (end - start);
+            if buf.indices.len() < need {
+                buf.indices.resize(need.next_power_of_two(), 0);
+                buf.distances.resize(need.next_power_of_two(), 0.0);
+            }
+            let (idx, dist) = (&mut buf.indices[buf.len..], &mut buf.distances[buf.len..]);
             let mut kept = 0;
             for (&j, q) in self.sorted[start..end]
                 .iter()
@@ -382,8 +416,7 @@ impl<const D: usize> CellGrid<D> {
                 dist[kept] = r2;
                 kept += ((r2 <= r2max) & (j != i)) as usize;
             }
-            indices.truncate(base + kept);
-            distances.truncate(base + kept);
+            buf.len += kept;
         }
     }
 }
@@ -392,6 +425,8 @@ impl<const D: usize> CellGrid<D> {
 #[derive(Debug, Clone, Default)]
 struct ChunkBuf {
     counts: Vec<usize>,
+    /// Written entries: `indices[..len]`, `distances[..len]` (the vectors may be longer).
+    len: usize,
     indices: Vec<u32>,
     distances: Vec<f64>,
 }
@@ -475,36 +510,24 @@ impl<const D: usize> NeighborSearch<D> {
         let grid = &self.grid;
         self.chunks.par_iter_mut().enumerate().for_each(|(c, buf)| {
             buf.counts.clear();
-            buf.indices.clear();
-            buf.distances.clear();
+            buf.len = 0;
             let rows = c * CHUNK_ROWS..((c + 1) * CHUNK_ROWS).min(n);
             for i in rows {
-                let before = buf.indices.len();
+                let before = buf.len;
                 match &grid.periodic {
-                    None => grid.append_row(
-                        i as u32,
-                        &positions[i],
-                        r2max,
-                        &mut buf.indices,
-                        &mut buf.distances,
-                    ),
-                    Some(b) => grid.append_row_periodic(
-                        b,
-                        i as u32,
-                        &b.wrap(&positions[i]),
-                        r2max,
-                        &mut buf.indices,
-                        &mut buf.distances,
-                    ),
+                    None => grid.append_row(i as u32, &positions[i], r2max, buf),
+                    Some(b) => {
+                        grid.append_row_periodic(b, i as u32, &b.wrap(&positions[i]), r2max, buf)
+                    }
                 }
-                for d in &mut buf.distances[before..] {
-                    *d = d.sqrt();
-                }
-                buf.counts.push(buf.indices.len() - before);
+                buf.counts.push(buf.len - before);
+            }
+            for d in &mut buf.distances[..buf.len] {
+                *d = d.sqrt();
             }
         });
 
-        let total: usize = self.chunks.iter().map(|b| b.indices.len()).sum();
+        let total: usize = self.chunks.iter().map(|b| b.len).sum();
         if total > u32::MAX as usize {
             return Err(KernelError::IndexOverflow("the number of neighbour pairs"));
         }
@@ -529,15 +552,15 @@ impl<const D: usize> NeighborSearch<D> {
         let mut dist_rest = list.distances.as_mut_slice();
         let mut parts = Vec::with_capacity(nchunks);
         for buf in &self.chunks {
-            let (a, b) = idx_rest.split_at_mut(buf.indices.len());
-            let (c, d) = dist_rest.split_at_mut(buf.indices.len());
+            let (a, b) = idx_rest.split_at_mut(buf.len);
+            let (c, d) = dist_rest.split_at_mut(buf.len);
             parts.push((a, c, buf));
             idx_rest = b;
             dist_rest = d;
         }
         parts.into_par_iter().for_each(|(idx, dist, buf)| {
-            idx.copy_from_slice(&buf.indices);
-            dist.copy_from_slice(&buf.distances);
+            idx.copy_from_slice(&buf.indices[..buf.len]);
+            dist.copy_from_slice(&buf.distances[..buf.len]);
         });
         Ok(())
     }

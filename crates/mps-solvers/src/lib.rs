@@ -51,10 +51,11 @@ pub use regularisation::{
     Regularisation, RegularisationStats, ShiftCoefficient,
 };
 pub use step::{
-    set_wall_velocities, DivergenceScheme, SemiImplicitStep, StaticWalls, StepConfig, StepReport,
-    TimeStepControl, WallMotion, WallVelocity,
+    set_wall_velocities, DivergenceScheme, SemiImplicitStep, StageSeconds, StaticWalls, StepConfig,
+    StepReport, TimeStepControl, WallMotion, WallVelocity,
 };
 pub use surface::{SecondaryCriterion, SurfaceDetection};
 pub use viscous::{
     ExplicitViscosity, ImplicitViscosity, NoViscosity, ViscousSolver, ViscousStats, ViscousTerm,
+    ViscousWarmStart,
 };

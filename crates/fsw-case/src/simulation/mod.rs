@@ -45,9 +45,11 @@
 //! task each and sums run sequentially in particle order.
 
 pub mod kinematics;
+pub mod state;
 pub mod surface;
 
 pub use kinematics::{lift, project, ToolKinematics};
+pub use state::{NonFiniteValue, SimulationState};
 pub use surface::{Disc, SurfaceDistance};
 
 use crate::error::FswError;
@@ -166,15 +168,20 @@ pub struct FswPhysics {
     pub compressibility: f64,
     /// Effective radius of every operator in units of `l0`. Default 2.1 (the paper: "about 2 l0").
     pub re_over_l0: f64,
+    /// Verlet skin of the neighbour list in units of `l0`. Default 0.3.
+    pub neighbor_skin_over_l0: f64,
     /// Solver of the implicit viscous prediction.
     pub viscous_solver: SolverChoice,
-    /// Relative tolerance of the viscous solve.
+    /// Relative tolerance of the viscous solve. Default 1e-4: on the quick scene (0.1 s of
+    /// welding) tolerances from 1e-6 to 1e-3 change the mean torque, power, dissipation, plastic
+    /// heat and mean temperature under the shoulder by less than 0.02 % (docs/performance_fsw.md).
     pub viscous_tolerance: f64,
     /// Source of the pressure Poisson equation. Default: mixed, `gamma = 0.01`.
     pub pressure_source: FswPressureSource,
     /// Solver of the pressure Poisson equation.
     pub pressure_solver: SolverChoice,
-    /// Relative tolerance of the pressure solve.
+    /// Relative tolerance of the pressure solve. Default 1e-4 (see
+    /// [`viscous_tolerance`](Self::viscous_tolerance)).
     pub pressure_tolerance: f64,
     /// Gravity (m/s^2) along `-z` in 3-D (ignored in 2-D). Default 9.81.
     pub gravity: f64,
@@ -190,11 +197,12 @@ impl Default for FswPhysics {
             heat_scheme: TimeScheme::ForwardEuler,
             compressibility: 1.0 / 70e9,
             re_over_l0: 2.1,
+            neighbor_skin_over_l0: 0.3,
             viscous_solver: SolverChoice::PcgIc0,
-            viscous_tolerance: 1e-6,
+            viscous_tolerance: 1e-4,
             pressure_source: FswPressureSource::default(),
             pressure_solver: SolverChoice::PcgIc0,
-            pressure_tolerance: 1e-6,
+            pressure_tolerance: 1e-4,
             gravity: 9.81,
         }
     }
@@ -278,6 +286,29 @@ pub enum RunError {
     /// Writing an output failed.
     #[error(transparent)]
     Output(#[from] crate::output::OutputError),
+    /// A field became non-finite (the run blew up); the state before the step is kept.
+    #[error("the run blew up in step {step} (t = {time:.6} s): non-finite {field} at particle {particle}")]
+    BlowUp {
+        /// The step that produced it (1-based).
+        step: u64,
+        /// Simulated time at the start of that step (s).
+        time: f64,
+        /// The field (position, velocity, pressure, temperature, viscosity).
+        field: &'static str,
+        /// The first particle holding a non-finite value.
+        particle: usize,
+    },
+    /// A checkpoint could not be written, read or used.
+    #[error(transparent)]
+    Checkpoint(#[from] crate::checkpoint::CheckpointError),
+    /// The run directory cannot be used as asked.
+    #[error("run directory {path}: {reason}")]
+    Directory {
+        /// The directory.
+        path: String,
+        /// What is wrong and what to do.
+        reason: String,
+    },
 }
 
 /// Loads the tool exerts on the workpiece, evaluated two ways (`V = l0^D`; 2-D figures are per
@@ -349,6 +380,22 @@ pub struct FswStepReport {
     pub heat_to_air: f64,
     /// Highest temperature (K).
     pub peak_temperature: f64,
+    /// Wall-clock seconds of the coupled stages (benchmarks only).
+    pub stages: FswStageSeconds,
+}
+
+/// Wall-clock seconds of the stages of one coupled step (for benchmarks; not part of the
+/// results).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct FswStageSeconds {
+    /// Velocity gradient, strain rate and viscosity at the new positions.
+    pub viscosity: f64,
+    /// Dissipation shares and sums.
+    pub dissipation: f64,
+    /// Tool loads.
+    pub loads: f64,
+    /// Heat step (sources, convection flags, conduction, the tool's share).
+    pub heat: f64,
 }
 
 /// Time integrals of the energy flows since the start (J; J/m in 2-D).
@@ -442,6 +489,8 @@ impl<const D: usize> FswSimulation<D> {
             }
             .into());
         }
+        let scene =
+            scene.in_cell_order((physics.re_over_l0 + physics.neighbor_skin_over_l0) * l0)?;
         let n = scene.positions.len();
         let tools = scene
             .roles
@@ -489,6 +538,7 @@ impl<const D: usize> FswSimulation<D> {
         cfg.r_e_density = re;
         cfg.r_e_gradient = re;
         cfg.r_e_laplacian = re;
+        cfg.skin = physics.neighbor_skin_over_l0 * l0;
         cfg.pressure.compressibility = physics.compressibility;
         cfg.pressure.clamp_negative = false;
         let eta0 = materials.viscosity.eta(0.0, physics.ambient);
@@ -519,10 +569,10 @@ impl<const D: usize> FswSimulation<D> {
             for i in (0..n).filter(|&i| is_tool[i]) {
                 thermal.set_material(i, k_t, c_t).map_err(heat_err)?;
             }
-            Some(
-                HeatSolver::new(thermal, l0, HeatSettings::new(physics.heat_scheme))
-                    .map_err(heat_err)?,
-            )
+            let mut solver = HeatSolver::new(thermal, l0, HeatSettings::new(physics.heat_scheme))
+                .map_err(heat_err)?;
+            solver.set_tally(&is_tool).map_err(heat_err)?;
+            Some(solver)
         } else {
             None
         };
@@ -638,8 +688,13 @@ impl<const D: usize> FswSimulation<D> {
         let re = self.physics.re_over_l0 * self.l0;
         let consts = self.step.lattice_constants()[1];
         let list = self.step.neighbor_list(&self.particles.position)?;
-        let ctx =
-            OperatorContext::new(&self.particles.position, list, InverseDistance, re, consts)?;
+        let ctx = OperatorContext::with_current_distances(
+            &self.particles.position,
+            list,
+            InverseDistance,
+            re,
+            consts,
+        )?;
         velocity_gradient(
             &ctx,
             &CorrectedGradient,
@@ -688,13 +743,18 @@ impl<const D: usize> FswSimulation<D> {
     /// Advances the simulation by one step (see the [module docs](self)). On error the state is
     /// partly updated and should be discarded.
     pub fn step(&mut self) -> Result<FswStepReport, RunError> {
-        let t0 = self.time();
-        let step_err = |source| RunError::Step { time: t0, source };
+        let start = self.time();
+        let step_err = |source| RunError::Step {
+            time: start,
+            source,
+        };
         self.step.viscous.set_viscosity(&self.eta);
         let mps = self.step.step(&mut self.particles).map_err(step_err)?;
+        let t0 = std::time::Instant::now();
         // Wall velocities at the new time (for the diagnostics and the outputs).
         mps_solvers::set_wall_velocities(&self.step.walls, self.time(), &mut self.particles);
         self.update_viscosity().map_err(step_err)?;
+        let t1 = std::time::Instant::now();
         self.update_dissipation_share().map_err(step_err)?;
         let vol = self.particle_volume();
         let (mut dissipation, mut interface_dissipation) = (0.0, 0.0);
@@ -705,8 +765,10 @@ impl<const D: usize> FswSimulation<D> {
                 interface_dissipation += phi;
             }
         }
+        let t2 = std::time::Instant::now();
         let loads = self.tool_loads().map_err(step_err)?;
-        let (heat, plastic_heat, heat_into_tool, heat_to_air) = self.heat_step(t0, mps.dt)?;
+        let t3 = std::time::Instant::now();
+        let (heat, plastic_heat, heat_into_tool, heat_to_air) = self.heat_step(start, mps.dt)?;
         let tool_contact_heat = match &self.heat {
             Some(h) => (0..self.is_tool.len())
                 .filter(|&i| self.is_tool[i])
@@ -721,6 +783,14 @@ impl<const D: usize> FswSimulation<D> {
         self.totals.heat_into_tool += heat_into_tool * dt;
         self.totals.heat_to_air += heat_to_air * dt;
         let peak_temperature = self.temperature.iter().copied().fold(f64::MIN, f64::max);
+        let t4 = std::time::Instant::now();
+        let secs = |a: std::time::Instant, b: std::time::Instant| (b - a).as_secs_f64();
+        let stages = FswStageSeconds {
+            viscosity: secs(t0, t1),
+            dissipation: secs(t1, t2),
+            loads: secs(t2, t3),
+            heat: secs(t3, t4),
+        };
         Ok(FswStepReport {
             mps,
             heat,
@@ -732,6 +802,7 @@ impl<const D: usize> FswSimulation<D> {
             tool_contact_heat,
             heat_to_air,
             peak_temperature,
+            stages,
         })
     }
 
@@ -770,33 +841,19 @@ impl<const D: usize> FswSimulation<D> {
             .step
             .neighbor_list(&self.particles.position)
             .map_err(|source| RunError::Step { time: t0, source })?;
-        let ctx = OperatorContext::new(&self.particles.position, list, InverseDistance, re, consts)
-            .map_err(|e| heat_err(HeatError::from(e)))?;
-        // Conduction into the tool at T^n, from the same pair coefficients as the heat step.
-        let k = &heat.particles().conductivity;
-        let scheme = VariableCoefficientLaplacian { coefficient: k };
-        let is_tool = &self.is_tool;
-        let temp = &self.temperature;
-        let into_tool: Vec<f64> = (0..kind.len())
-            .into_par_iter()
-            .map_init(Vec::new, |a, i| {
-                if !is_tool[i] {
-                    return 0.0;
-                }
-                LaplacianScheme::<D>::row_coefficients(&scheme, &ctx, i, a);
-                list.neighbors(i)
-                    .iter()
-                    .zip(a.iter())
-                    .filter(|(&j, _)| !is_tool[j as usize])
-                    .map(|(&j, &aij)| aij * (temp[j as usize] - temp[i]))
-                    .sum::<f64>()
-                    * vol
-            })
-            .collect();
-        let heat_into_tool: f64 = into_tool.iter().sum();
+        let ctx = OperatorContext::with_current_distances(
+            &self.particles.position,
+            list,
+            InverseDistance,
+            re,
+            consts,
+        )
+        .map_err(|e| heat_err(HeatError::from(e)))?;
+        // The heat solver tallies the conduction into the tool at T^n (`set_tally`).
         let stats = heat
             .step(&ctx, dt, &mut self.temperature)
             .map_err(heat_err)?;
+        let heat_into_tool = stats.tally_inflow;
         let to_air = stats.energy.convection_loss / dt;
         Ok((Some(stats), plastic, heat_into_tool, to_air))
     }
@@ -815,8 +872,10 @@ impl<const D: usize> FswSimulation<D> {
         let h = 1e-3 * self.l0;
         let list = self.step.neighbor_list(&self.particles.position)?;
         let p = &self.particles;
-        let ctx_l = OperatorContext::new(&p.position, list, InverseDistance, re, c_l)?;
-        let ctx_g = OperatorContext::new(&p.position, list, InverseDistance, re, c_g)?;
+        let ctx_l =
+            OperatorContext::with_current_distances(&p.position, list, InverseDistance, re, c_l)?;
+        let ctx_g =
+            OperatorContext::with_current_distances(&p.position, list, InverseDistance, re, c_g)?;
         let visc = VariableCoefficientLaplacian {
             coefficient: &self.eta,
         };
