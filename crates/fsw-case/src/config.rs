@@ -34,7 +34,10 @@ use crate::scene::PlateSpec;
 use crate::simulation::{FswPhysics, FswPressureSource, SolverChoice};
 use crate::tool::{ConicalProbe, CylindricalProbe, FlatShoulder, Tool, ToolShape};
 use mps_solvers::heat::TimeScheme;
-use mps_solvers::{MixedSource, NumberDensitySource};
+use mps_solvers::{
+    Collision, MixedSource, NumberDensitySource, ParticleRegularisation, ParticleShifting,
+    ShiftCoefficient,
+};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -215,6 +218,18 @@ pub enum HeatSchemeName {
     BackwardEuler,
 }
 
+/// A particle-regularisation name in a scene file (`physics.regularisation`).
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum RegularisationName {
+    /// No regularisation.
+    None,
+    /// Pairwise collisions at `r*` (MPS-Basic).
+    Collision,
+    /// Fickian particle shifting with free-surface projection and Taylor correction.
+    Shifting,
+}
+
 /// `[physics]` (optional, every key optional): switches and numerics, defaults of
 /// [`FswPhysics::default`].
 #[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Default)]
@@ -252,6 +267,14 @@ pub struct PhysicsConfig {
     pub pressure_tolerance: Option<f64>,
     /// Gravity, m/s^2 along -z (default 9.81; ignored in the plan view).
     pub gravity_m_s2: Option<f64>,
+    /// Particle regularisation: `"none"`, `"collision"` or `"shifting"` (default: the
+    /// FSW default of [`FswPhysics::default`]).
+    pub regularisation: Option<RegularisationName>,
+    /// Bound on one step's shift, in `l0`, in `[0.001, 0.5]` (default 0.1; `"shifting"` only).
+    pub max_shift_over_l0: Option<f64>,
+    /// Shifting coefficient `A` of `D = A l0^2` per step, in `[0.01, 0.5]` (default 0.2;
+    /// `"shifting"` only).
+    pub shift_coefficient: Option<f64>,
 }
 
 /// Largest heat-transfer coefficient accepted for air or the backing plate, W/(m^2 K): above
@@ -406,6 +429,70 @@ impl PhysicsConfig {
                 MAX_GRAVITY,
                 "gravity (m/s^2 along -z; 9.81 on Earth)",
             )?,
+            regularisation: self.regularisation()?,
+        })
+    }
+
+    /// The regularisation of `physics.regularisation`, `max_shift_over_l0` and
+    /// `shift_coefficient` (the last two refused without shifting, so that a typo does not
+    /// pass silently).
+    fn regularisation(&self) -> Result<ParticleRegularisation, FswError> {
+        let name = self
+            .regularisation
+            .unwrap_or(match FswPhysics::default().regularisation {
+                ParticleRegularisation::None => RegularisationName::None,
+                ParticleRegularisation::Collision(_) => RegularisationName::Collision,
+                ParticleRegularisation::Shifting(_) => RegularisationName::Shifting,
+            });
+        if name != RegularisationName::Shifting {
+            for (key, v) in [
+                ("physics.max_shift_over_l0", self.max_shift_over_l0),
+                ("physics.shift_coefficient", self.shift_coefficient),
+            ] {
+                if let Some(x) = v {
+                    return Err(FswError::key(
+                        key,
+                        x,
+                        "applies only with physics.regularisation = \"shifting\"",
+                    ));
+                }
+            }
+        }
+        Ok(match name {
+            RegularisationName::None => ParticleRegularisation::None,
+            RegularisationName::Collision => {
+                ParticleRegularisation::Collision(Collision::default())
+            }
+            RegularisationName::Shifting => {
+                let d = ParticleShifting::default();
+                let a = match self.shift_coefficient {
+                    None => match d.coefficient {
+                        ShiftCoefficient::Spacing { a } | ShiftCoefficient::Velocity { a } => a,
+                    },
+                    Some(x) => in_range(
+                        "physics.shift_coefficient",
+                        x,
+                        0.01,
+                        0.5,
+                        "the shifting coefficient A of D = A l0^2 (default 0.2; above 0.26 the shift overshoots)",
+                    )?,
+                };
+                let max_shift = match self.max_shift_over_l0 {
+                    None => d.max_shift,
+                    Some(x) => in_range(
+                        "physics.max_shift_over_l0",
+                        x,
+                        0.001,
+                        0.5,
+                        "the bound on one step's shift in units of l0 (default 0.1)",
+                    )?,
+                };
+                ParticleRegularisation::Shifting(ParticleShifting {
+                    coefficient: ShiftCoefficient::Spacing { a },
+                    max_shift,
+                    ..d
+                })
+            }
         })
     }
 }

@@ -11,6 +11,7 @@
 
 pub mod checkpoint;
 pub mod config;
+pub mod diagnostics;
 pub mod error;
 pub mod hint;
 pub mod limits;

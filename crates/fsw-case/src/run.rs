@@ -7,7 +7,7 @@
 //! | file | content |
 //! |---|---|
 //! | `frame_NNNNNN.vtu`, `particles.pvd` | particles every `time.output_every` steps: velocity, pressure, temperature, viscosity, strain rate, kind, joint side |
-//! | `series.csv`, `series.png` | one row per output step (columns in [`SERIES_COLUMNS`]) and its plot |
+//! | `series.csv`, `series.png` | one row per output step (columns in [`SERIES_COLUMNS`], then the continuum diagnostics' [`DIAGNOSTIC_COLUMNS`]) and its plot |
 //! | `temperature.png`, `speed.png` | the last state on the vertical section through the tool axis along the weld (3-D) or the plane (plan view): temperature, and speed with velocity arrows |
 //! | `summary.txt` | the [`RunSummary`]: finished, interrupted (resume it), or the failure |
 //! | `scene.toml` | the scene the run read (what [`resume_run`] continues) |
@@ -29,6 +29,7 @@
 
 use crate::checkpoint::{Checkpoint, DriverState, CHECKPOINT_FILE};
 use crate::config::{SceneConfig, SceneKind, ValidatedScene};
+use crate::diagnostics::{DiagnosticProbe, DiagnosticSummary, DIAGNOSTIC_COLUMNS};
 use crate::limits::check_resources;
 use crate::output::chart::{line_panels, Axes, Panel, Series};
 use crate::output::{
@@ -141,6 +142,8 @@ pub struct RunSummary {
     pub max_speed: f64,
     /// Mean viscous and pressure solver iterations per step.
     pub mean_iterations: (f64, f64),
+    /// Void, low-density, flash and spike figures of the run ([`crate::diagnostics`]).
+    pub diagnostics: DiagnosticSummary,
     /// Run directory.
     pub out_dir: PathBuf,
 }
@@ -201,6 +204,7 @@ impl std::fmt::Display for RunSummary {
             "solver iterations     {:.1} viscous (3 components summed in 3-D), {:.1} pressure per step",
             self.mean_iterations.0, self.mean_iterations.1
         )?;
+        writeln!(f, "{}", self.diagnostics)?;
         write!(f, "outputs               {}", self.out_dir.display())
     }
 }
@@ -415,6 +419,7 @@ struct Driver<'a, const D: usize> {
     out_dir: &'a Path,
     options: &'a RunOptions,
     labels: Labels,
+    diagnostics: DiagnosticProbe<D>,
     series: TimeSeries,
     pvd: PvdIndex,
     /// Counters and sums (its rows and frames live in `series` and `pvd`).
@@ -447,7 +452,13 @@ impl<'a, const D: usize> Driver<'a, D> {
                 .collect(),
             side: sim.sides().iter().map(|s| *s as i32).collect(),
         };
-        let mut series = TimeSeries::new(out_dir.join("series.csv"), &SERIES_COLUMNS);
+        let diagnostics = DiagnosticProbe::for_scene(scene)?;
+        let columns: Vec<&str> = SERIES_COLUMNS
+            .iter()
+            .chain(&DIAGNOSTIC_COLUMNS)
+            .copied()
+            .collect();
+        let mut series = TimeSeries::new(out_dir.join("series.csv"), &columns);
         let mut pvd = PvdIndex::new(out_dir.join("particles.pvd"));
         let hash = scene.hash();
         let mut tally = DriverState {
@@ -477,6 +488,7 @@ impl<'a, const D: usize> Driver<'a, D> {
             out_dir,
             options,
             labels,
+            diagnostics,
             series,
             pvd,
             tally,
@@ -571,6 +583,8 @@ impl<'a, const D: usize> Driver<'a, D> {
                     visc_it as f64,
                     r.mps.seconds + r.heat.map_or(0.0, |h| h.seconds),
                 ];
+                let diagnostics = self.diagnostics.measure(sim).row(D);
+                let row: Vec<f64> = row.iter().chain(&diagnostics).copied().collect();
                 // The frame first, then its row, then its index entry.
                 let name = format!("frame_{:06}.vtu", sim.steps());
                 write_vtu(sim, &self.labels, &self.out_dir.join(&name))?;
@@ -693,6 +707,7 @@ impl<'a, const D: usize> Driver<'a, D> {
                 t.iterations.0 as f64 / steps.max(1) as f64,
                 t.iterations.1 as f64 / steps.max(1) as f64,
             ),
+            diagnostics: DiagnosticSummary::from_series(&self.series),
             out_dir: out_dir.to_path_buf(),
         };
         let path = out_dir.join(SUMMARY_FILE);

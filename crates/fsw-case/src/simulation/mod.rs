@@ -63,6 +63,7 @@ use mps_kernels::{
 use mps_solvers::heat::TimeScheme;
 use mps_solvers::heat::{HeatError, HeatSettings, HeatSolver, HeatStats, ThermalParticles};
 use mps_solvers::linear::{DirectCholesky, LinearSolver, Pcg, SolverSettings};
+use mps_solvers::{CarriedFields, ParticleRegularisation};
 use mps_solvers::{
     ImplicitViscosity, MixedSource, NumberDensitySource, ParticleKind, Particles, PressureSource,
     SemiImplicitStep, SourceInput, StepConfig, StepError, StepReport, TimeStepControl,
@@ -185,6 +186,16 @@ pub struct FswPhysics {
     pub pressure_tolerance: f64,
     /// Gravity (m/s^2) along `-z` in 3-D (ignored in 2-D). Default 9.81.
     pub gravity: f64,
+    /// Particle regularisation of the workpiece after every step (none, collisions, Fickian
+    /// shifting with Taylor-corrected velocity and temperature; tool and edge particles are
+    /// walls and never move). Default: see [`default_regularisation`].
+    pub regularisation: ParticleRegularisation,
+}
+
+/// The FSW scenes' default regularisation, chosen from the quick-scene comparison in
+/// `docs/fsw.md`.
+pub fn default_regularisation() -> ParticleRegularisation {
+    ParticleRegularisation::None
 }
 
 impl Default for FswPhysics {
@@ -204,6 +215,7 @@ impl Default for FswPhysics {
             pressure_solver: SolverChoice::PcgIc0,
             pressure_tolerance: 1e-4,
             gravity: 9.81,
+            regularisation: default_regularisation(),
         }
     }
 }
@@ -541,6 +553,7 @@ impl<const D: usize> FswSimulation<D> {
         cfg.skin = physics.neighbor_skin_over_l0 * l0;
         cfg.pressure.compressibility = physics.compressibility;
         cfg.pressure.clamp_negative = false;
+        cfg.regularisation = physics.regularisation;
         let eta0 = materials.viscosity.eta(0.0, physics.ambient);
         crate::error::positive("viscosity at rest", eta0, "Pa s")?;
         let eta = vec![eta0; n];
@@ -749,7 +762,12 @@ impl<const D: usize> FswSimulation<D> {
             source,
         };
         self.step.viscous.set_viscosity(&self.eta);
-        let mps = self.step.step(&mut self.particles).map_err(step_err)?;
+        // Shifted particles carry their temperature by a Taylor correction (the velocity too).
+        let mut carried = CarriedFields::new().scalar("temperature", &mut self.temperature);
+        let mps = self
+            .step
+            .step_with(&mut self.particles, &mut carried)
+            .map_err(step_err)?;
         let t0 = std::time::Instant::now();
         // Wall velocities at the new time (for the diagnostics and the outputs).
         mps_solvers::set_wall_velocities(&self.step.walls, self.time(), &mut self.particles);

@@ -1,0 +1,744 @@
+//! Continuum diagnostics of an FSW run, written every output step (`series.csv`, columns
+//! [`DIAGNOSTIC_COLUMNS`]) and summarised at the end ([`DiagnosticSummary`]): is the workpiece
+//! still a continuum near the tool, and are single particles overheating?
+//!
+//! - **Void volume** ([`void_cells`]): the plate's initial envelope (the workpiece region of the
+//!   cell-centred plate lattice, inside the rigid edge layers) is cut into its lattice cells of
+//!   edge `l0`; a cell is a void when it holds no particle of any kind, lies below the local free
+//!   surface (3-D: its centre is below the highest workpiece particle of its `l0` column; a
+//!   column without workpiece particle is not counted; the plan view has no free surface) and
+//!   its centre is not inside the tool or within `l0 / 2` of its surface (the tool's particles
+//!   are not on the plate lattice once it turns, and the first workpiece layer sits half a cell
+//!   off the tool's surface). Reported as a volume (mm^3; mm^2 per mm of depth in the plan
+//!   view) and, for the cells behind the probe (between the probe axis's start position and
+//!   the probe's trailing edge, `x <= x_axis(t) - R_probe`, within a shoulder radius of the weld
+//!   line), per mm of weld made (mm^3/mm; mm^2/mm in 2-D).
+//! - **Low-density share** ([`low_density_share`]): of the workpiece particles away from the
+//!   free surface (3-D: at least `r_e` below the top of their column; 2-D: all), the share
+//!   whose number density `n` of the step's pressure solve (at `r*`, all neighbours counted) is
+//!   below `0.9 n0`. Unlike the step's free-surface flags, which mark a particle next to an
+//!   interior hole as "surface", this counts exactly the particles that border holes.
+//! - **Flash volume** ([`flash_volume`]): workpiece particles whose centre lies above the
+//!   plate's initial top surface and horizontally farther than the shoulder radius from the
+//!   tool axis, times `l0^3` (mm^3; 0 in the plan view).
+//! - **Spike indicator** ([`spike_indicator`]): the highest workpiece temperature minus the
+//!   99.9th percentile (nearest rank) of the workpiece temperatures (K): a few particles far
+//!   above the rest make it large, a smooth hot zone keeps it small.
+//!
+//! Every function is sequential and order-independent in its result (counts, a sort), so the
+//! figures are bitwise identical for any thread count.
+
+use crate::config::{SceneKind, ValidatedScene};
+use crate::error::FswError;
+use crate::output::TimeSeries;
+use crate::scene::{ParticleRole, PlateSpec};
+use crate::simulation::{lift, Disc, FswSimulation, SurfaceDistance};
+use crate::tool::{Tool, ToolShape};
+use mps_kernels::{InverseDistance, LatticeConstants};
+use mps_solvers::ParticleKind;
+use nalgebra::{SVector, Vector3};
+
+/// Columns the diagnostics add to `series.csv` (after the run driver's own), units in the
+/// names.
+pub const DIAGNOSTIC_COLUMNS: [&str; 6] = [
+    "void_volume_mm3",
+    "void_behind_probe_mm3_per_mm",
+    "low_density_share",
+    "flash_volume_mm3",
+    "spike_indicator_K",
+    "temperature_p999_K",
+];
+
+/// Number density below which a non-surface workpiece particle counts as low, in `n0`.
+pub const LOW_DENSITY: f64 = 0.9;
+/// Percentile of the spike indicator's reference temperature.
+pub const SPIKE_PERCENTILE: f64 = 0.999;
+
+/// The plate's initial envelope as a lattice of cells of edge `l0`: cell `c` spans
+/// `origin + c l0 .. origin + (c + 1) l0` (m) for `c < cells` on every axis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Envelope<const D: usize> {
+    /// Lower corner (m).
+    pub origin: SVector<f64, D>,
+    /// Cells per axis.
+    pub cells: [usize; D],
+    /// Cell edge `l0` (m).
+    pub l0: f64,
+}
+
+impl<const D: usize> Envelope<D> {
+    /// The envelope with lower corner `origin` (m), `cells` cells per axis of edge `l0` (m).
+    ///
+    /// # Errors
+    /// [`FswError::OutOfRange`] for a non-positive `l0`, an empty axis or a non-finite origin.
+    pub fn new(origin: SVector<f64, D>, cells: [usize; D], l0: f64) -> Result<Self, FswError> {
+        crate::error::positive("void lattice spacing", l0, "m")?;
+        if cells.contains(&0) || !origin.iter().all(|v| v.is_finite()) {
+            return Err(FswError::OutOfRange {
+                name: "void lattice",
+                value: cells.iter().product::<usize>() as f64,
+                hint: "the envelope needs at least one cell per axis and a finite origin",
+            });
+        }
+        Ok(Self { origin, cells, l0 })
+    }
+
+    /// The workpiece region of `plate`'s cell-centred lattice (inside its `edge_layers` on
+    /// the sides and, in 3-D, the bottom; up to the top surface), as the scene builders lay it
+    /// out from the origin.
+    ///
+    /// # Errors
+    /// As [`new`](Self::new), when the edge layers leave no workpiece cell.
+    pub fn of_plate(plate: &PlateSpec) -> Result<Self, FswError> {
+        let l0 = plate.spacing;
+        let count = |len: f64| (len / l0).round() as i64;
+        let layers = plate.edge_layers as i64;
+        let full = [
+            count(plate.length),
+            count(plate.width),
+            count(plate.thickness),
+        ];
+        let mut cells = [0usize; D];
+        let mut origin = SVector::<f64, D>::zeros();
+        for k in 0..D {
+            // Sides on x and y; in 3-D the bottom only on z (the top is free).
+            let lo = layers;
+            let hi = if k == 2 { full[k] } else { full[k] - layers };
+            cells[k] = (hi - lo).max(0) as usize;
+            origin[k] = lo as f64 * l0;
+        }
+        Self::new(origin, cells, l0)
+    }
+
+    /// Number of cells.
+    pub fn len(&self) -> usize {
+        self.cells.iter().product()
+    }
+    /// Whether the envelope has no cell (never, once built).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// Volume of one cell `l0^D` (m^D).
+    pub fn cell_volume(&self) -> f64 {
+        self.l0.powi(D as i32)
+    }
+    /// The cell holding `x` (m), `None` outside.
+    pub fn cell_of(&self, x: &SVector<f64, D>) -> Option<[usize; D]> {
+        let mut c = [0usize; D];
+        for k in 0..D {
+            let f = ((x[k] - self.origin[k]) / self.l0).floor();
+            if !(f >= 0.0 && f < self.cells[k] as f64) {
+                return None;
+            }
+            c[k] = f as usize;
+        }
+        Some(c)
+    }
+    /// Centre of cell `c` (m).
+    pub fn centre(&self, c: &[usize; D]) -> SVector<f64, D> {
+        let mut x = self.origin;
+        for k in 0..D {
+            x[k] += (c[k] as f64 + 0.5) * self.l0;
+        }
+        x
+    }
+    /// Linear index of cell `c` (axis 0 fastest).
+    fn linear(&self, c: &[usize; D]) -> usize {
+        let mut idx = 0;
+        for k in (0..D).rev() {
+            idx = idx * self.cells[k] + c[k];
+        }
+        idx
+    }
+    /// Linear index of the column of cell `c` (the cell with its last coordinate dropped).
+    fn column(&self, c: &[usize; D]) -> usize {
+        let mut idx = 0;
+        for k in (0..D - 1).rev() {
+            idx = idx * self.cells[k] + c[k];
+        }
+        idx
+    }
+    /// The cell of linear index `idx`.
+    fn unlinear(&self, mut idx: usize) -> [usize; D] {
+        let mut c = [0usize; D];
+        for k in 0..D {
+            c[k] = idx % self.cells[k];
+            idx /= self.cells[k];
+        }
+        c
+    }
+}
+
+/// Highest workpiece position (m, last axis) of every column of `env` (3-D), `-inf` for a
+/// column without workpiece particle; empty in 2-D.
+fn column_tops<const D: usize>(
+    env: &Envelope<D>,
+    positions: &[SVector<f64, D>],
+    workpiece: &[bool],
+) -> Vec<f64> {
+    if D < 3 {
+        return Vec::new();
+    }
+    let columns: usize = env.cells[..D - 1].iter().product();
+    let mut top = vec![f64::NEG_INFINITY; columns];
+    for (x, _) in positions.iter().zip(workpiece).filter(|(_, w)| **w) {
+        // The column only: the height may be above the envelope (flash, a raised surface).
+        let mut inside = true;
+        let mut c = [0usize; D];
+        for k in 0..D - 1 {
+            let f = ((x[k] - env.origin[k]) / env.l0).floor();
+            if !(f >= 0.0 && f < env.cells[k] as f64) {
+                inside = false;
+                break;
+            }
+            c[k] = f as usize;
+        }
+        if inside {
+            let col = env.column(&c);
+            top[col] = top[col].max(x[D - 1]);
+        }
+    }
+    top
+}
+
+/// The void cells of `env` (module docs): cells holding no particle (`positions`, all kinds),
+/// below the local free surface (3-D: centre below the highest `workpiece` particle of the
+/// column), and not `excluded` (their centre inside or next to the tool). In linear order.
+pub fn void_cells<const D: usize>(
+    env: &Envelope<D>,
+    positions: &[SVector<f64, D>],
+    workpiece: &[bool],
+    excluded: &dyn Fn(&SVector<f64, D>) -> bool,
+) -> Vec<[usize; D]> {
+    let mut occupied = vec![false; env.len()];
+    for x in positions {
+        if let Some(c) = env.cell_of(x) {
+            occupied[env.linear(&c)] = true;
+        }
+    }
+    let top = column_tops(env, positions, workpiece);
+    let mut out = Vec::new();
+    for (idx, _) in occupied.iter().enumerate().filter(|(_, o)| !**o) {
+        let c = env.unlinear(idx);
+        let centre = env.centre(&c);
+        if D >= 3 && centre[D - 1] >= top[env.column(&c)] {
+            continue;
+        }
+        if excluded(&centre) {
+            continue;
+        }
+        out.push(c);
+    }
+    out
+}
+
+/// Share of the workpiece particles away from the free surface (3-D: at least `r_e` (m)
+/// below the highest workpiece particle of their column of `env`; 2-D: all) whose number
+/// density is below [`LOW_DENSITY`]` n0`; 0 when there is no such particle.
+pub fn low_density_share<const D: usize>(
+    env: &Envelope<D>,
+    positions: &[SVector<f64, D>],
+    workpiece: &[bool],
+    number_density: &[f64],
+    n0: f64,
+    r_e: f64,
+) -> f64 {
+    let top = column_tops(env, positions, workpiece);
+    let (mut interior, mut low) = (0usize, 0usize);
+    for i in 0..positions.len() {
+        if !workpiece[i] {
+            continue;
+        }
+        if D >= 3 {
+            let x = &positions[i];
+            let mut c = [0usize; D];
+            let mut inside = true;
+            for k in 0..D - 1 {
+                let f = ((x[k] - env.origin[k]) / env.l0).floor();
+                if !(f >= 0.0 && f < env.cells[k] as f64) {
+                    inside = false;
+                    break;
+                }
+                c[k] = f as usize;
+            }
+            if !inside || x[D - 1] > top[env.column(&c)] - r_e {
+                continue;
+            }
+        }
+        interior += 1;
+        low += usize::from(number_density[i] < LOW_DENSITY * n0);
+    }
+    if interior == 0 {
+        0.0
+    } else {
+        low as f64 / interior as f64
+    }
+}
+
+/// Volume (m^3) of the workpiece particles (`positions`, m) with centre above `top` (m) and
+/// horizontally farther than `shoulder_radius` (m) from the vertical line through `axis`
+/// (m), each standing for `l0^3`. 0 in 2-D.
+pub fn flash_volume<const D: usize>(
+    positions: &[SVector<f64, D>],
+    workpiece: &[bool],
+    top: f64,
+    axis: &Vector3<f64>,
+    shoulder_radius: f64,
+    l0: f64,
+) -> f64 {
+    if D < 3 {
+        return 0.0;
+    }
+    let count = positions
+        .iter()
+        .zip(workpiece)
+        .filter(|(x, w)| {
+            **w && x[D - 1] > top && (x[0] - axis.x).hypot(x[1] - axis.y) > shoulder_radius
+        })
+        .count();
+    count as f64 * l0.powi(3)
+}
+
+/// `(highest, percentile, highest - percentile)` of `temperatures` (K): the percentile is the
+/// [`SPIKE_PERCENTILE`] nearest-rank value. `(NaN, NaN, NaN)` for no value.
+pub fn spike_indicator(temperatures: impl Iterator<Item = f64>) -> (f64, f64, f64) {
+    let mut t: Vec<f64> = temperatures.collect();
+    if t.is_empty() {
+        return (f64::NAN, f64::NAN, f64::NAN);
+    }
+    t.sort_by(f64::total_cmp);
+    let rank = ((SPIKE_PERCENTILE * t.len() as f64).ceil() as usize).clamp(1, t.len());
+    let (max, p) = (t[t.len() - 1], t[rank - 1]);
+    (max, p, max - p)
+}
+
+/// The diagnostics of one state (SI units).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FswDiagnostics {
+    /// Void volume in the envelope (m^3; m^2 in the plan view, per metre of depth).
+    pub void_volume: f64,
+    /// Void volume behind the probe (m^3; m^2 in 2-D).
+    pub void_behind: f64,
+    /// Weld length behind the probe the previous figure is spread over (m): from the axis's
+    /// start to the probe's trailing edge, 0 before the probe has left its start hole.
+    pub weld_length: f64,
+    /// Share of non-surface workpiece particles below `0.9 n0`.
+    pub low_density_share: f64,
+    /// Flash volume (m^3; 0 in the plan view).
+    pub flash_volume: f64,
+    /// Highest workpiece temperature minus its 99.9th percentile (K).
+    pub spike: f64,
+    /// The 99.9th percentile of the workpiece temperatures (K).
+    pub temperature_p999: f64,
+}
+
+impl FswDiagnostics {
+    /// Void volume behind the probe per length of weld (m^2; m in 2-D), 0 while no weld has
+    /// been made.
+    pub fn void_per_length(&self) -> f64 {
+        if self.weld_length > 0.0 {
+            self.void_behind / self.weld_length
+        } else {
+            0.0
+        }
+    }
+    /// The [`DIAGNOSTIC_COLUMNS`] row (mm-based units as the names say; `D` the dimension).
+    pub fn row(&self, dim: usize) -> [f64; 6] {
+        let mm = |v: f64, power: i32| v * 1e3f64.powi(power);
+        [
+            mm(self.void_volume, dim as i32),
+            mm(self.void_per_length(), dim as i32 - 1),
+            self.low_density_share,
+            mm(self.flash_volume, 3),
+            self.spike,
+            self.temperature_p999,
+        ]
+    }
+}
+
+/// What the diagnostics of a run need from its scene: the envelope, the tool's surface, the
+/// shoulder and probe radii, the effective radius and `n0` of the number density.
+#[derive(Debug)]
+pub struct DiagnosticProbe<const D: usize> {
+    envelope: Envelope<D>,
+    tool: Box<dyn SurfaceDistance>,
+    shoulder_radius: f64,
+    probe_radius: f64,
+    top: f64,
+    r_e: f64,
+    n0: f64,
+}
+
+impl<const D: usize> DiagnosticProbe<D> {
+    /// The diagnostics of `scene` (a volume scene for `D = 3`, a plan view for `D = 2`).
+    ///
+    /// # Errors
+    /// [`FswError::OutOfRange`] for a scene of the other dimension or a plate without
+    /// workpiece cells; [`FswError::Kernel`]-type errors of the lattice constants are reported
+    /// as out of range too.
+    pub fn for_scene(scene: &ValidatedScene) -> Result<Self, FswError> {
+        let want = if scene.kind == SceneKind::PlanView {
+            2
+        } else {
+            3
+        };
+        if want != D {
+            return Err(FswError::OutOfRange {
+                name: "diagnostics dimension",
+                value: D as f64,
+                hint: "a volume scene has 3-D diagnostics, a plan view 2-D ones",
+            });
+        }
+        let l0 = scene.plate.spacing;
+        let probe_radius = scene.tool.probe.radius_at(0.0);
+        let tool: Box<dyn SurfaceDistance> = if D == 2 {
+            Box::new(Disc {
+                radius: probe_radius,
+            })
+        } else {
+            Box::new(Tool {
+                shoulder: scene.tool.shoulder,
+                probe: scene.tool.probe,
+            })
+        };
+        let r_e = scene.physics.re_over_l0 * l0;
+        let n0 = LatticeConstants::compute::<D, _>(&InverseDistance, r_e, l0)
+            .map_err(|_| FswError::OutOfRange {
+                name: "physics.re_over_l0",
+                value: scene.physics.re_over_l0,
+                hint: "the number density's lattice constants cannot be computed",
+            })?
+            .n0;
+        Ok(Self {
+            envelope: Envelope::of_plate(&scene.plate)?,
+            tool,
+            shoulder_radius: scene.tool.shoulder.radius(),
+            probe_radius,
+            top: (scene.plate.thickness / l0).round() * l0,
+            r_e,
+            n0,
+        })
+    }
+
+    /// The envelope of the void count.
+    pub fn envelope(&self) -> &Envelope<D> {
+        &self.envelope
+    }
+
+    /// The diagnostics of `sim`'s current state (module docs).
+    pub fn measure(&self, sim: &FswSimulation<D>) -> FswDiagnostics {
+        let p = sim.particles();
+        let t = sim.time();
+        let motion = sim.motion();
+        let workpiece: Vec<bool> = sim
+            .roles()
+            .iter()
+            .map(|r| *r == ParticleRole::Workpiece)
+            .collect();
+        let l0 = self.envelope.l0;
+        let near_tool = |x: &SVector<f64, D>| {
+            self.tool.distance(&motion.to_tool(&lift(x), t)) < 0.5 * l0 * (1.0 + 1e-9)
+        };
+        let voids = void_cells(&self.envelope, &p.position, &workpiece, &near_tool);
+        let axis = motion.origin(t);
+        let start = motion.origin(0.0);
+        let trailing = axis.x - self.probe_radius;
+        let weld_line = start.y;
+        let behind = voids
+            .iter()
+            .filter(|c| {
+                let x = self.envelope.centre(c);
+                x[0] >= start.x
+                    && x[0] <= trailing
+                    && (x[1] - weld_line).abs() <= self.shoulder_radius
+            })
+            .count();
+        let cell = self.envelope.cell_volume();
+        let (_, p999, spike) = spike_indicator(
+            sim.temperature()
+                .iter()
+                .zip(&p.kind)
+                .filter(|(_, k)| **k == ParticleKind::Fluid)
+                .map(|(t, _)| *t),
+        );
+        FswDiagnostics {
+            void_volume: voids.len() as f64 * cell,
+            void_behind: behind as f64 * cell,
+            weld_length: (trailing - start.x).max(0.0),
+            low_density_share: low_density_share(
+                &self.envelope,
+                &p.position,
+                &workpiece,
+                &p.number_density,
+                self.n0,
+                self.r_e,
+            ),
+            flash_volume: flash_volume(
+                &p.position,
+                &workpiece,
+                self.top,
+                &axis,
+                self.shoulder_radius,
+                l0,
+            ),
+            spike,
+            temperature_p999: p999,
+        }
+    }
+}
+
+/// The diagnostics of a whole run, from the [`DIAGNOSTIC_COLUMNS`] of its series.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct DiagnosticSummary {
+    /// Largest spike indicator of any output step (K).
+    pub max_spike: f64,
+    /// Void volume at the last output step (mm^3; mm^2 in the plan view).
+    pub final_void: f64,
+    /// Largest void volume of any output step (mm^3; mm^2 in the plan view).
+    pub max_void: f64,
+    /// Void volume behind the probe per mm of weld at the last output step (mm^3/mm; mm^2/mm).
+    pub final_void_per_length: f64,
+    /// Low-density share at the last output step.
+    pub final_low_density_share: f64,
+    /// Largest low-density share of any output step.
+    pub max_low_density_share: f64,
+    /// Flash volume at the last output step (mm^3).
+    pub final_flash: f64,
+}
+
+impl DiagnosticSummary {
+    /// The summary of `series` (zeros when it has no diagnostic columns or no row).
+    pub fn from_series(series: &TimeSeries) -> Self {
+        let col = |name: &str| series.column(name).unwrap_or_default();
+        let last = |v: &[f64]| v.last().copied().unwrap_or(0.0);
+        let max = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
+        let (void, per, low, flash, spike) = (
+            col(DIAGNOSTIC_COLUMNS[0]),
+            col(DIAGNOSTIC_COLUMNS[1]),
+            col(DIAGNOSTIC_COLUMNS[2]),
+            col(DIAGNOSTIC_COLUMNS[3]),
+            col(DIAGNOSTIC_COLUMNS[4]),
+        );
+        Self {
+            max_spike: max(&spike),
+            final_void: last(&void),
+            max_void: max(&void),
+            final_void_per_length: last(&per),
+            final_low_density_share: last(&low),
+            max_low_density_share: max(&low),
+            final_flash: last(&flash),
+        }
+    }
+}
+
+impl std::fmt::Display for DiagnosticSummary {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(
+            f,
+            "spike indicator       {:.1} K (largest of max T - 99.9th percentile over the outputs)",
+            self.max_spike
+        )?;
+        writeln!(
+            f,
+            "void volume           {:.3} mm^3 at the end (largest {:.3}), {:.4} mm^3/mm behind the probe",
+            self.final_void, self.max_void, self.final_void_per_length
+        )?;
+        writeln!(
+            f,
+            "low-density share     {:.2} % at the end (largest {:.2} %) of non-surface workpiece particles below 0.9 n0",
+            100.0 * self.final_low_density_share,
+            100.0 * self.max_low_density_share
+        )?;
+        write!(
+            f,
+            "flash volume          {:.3} mm^3 at the end",
+            self.final_flash
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Vector2, Vector3};
+
+    /// Cell-centred lattice filling `env` (3-D).
+    fn lattice3(env: &Envelope<3>) -> Vec<Vector3<f64>> {
+        let mut out = Vec::new();
+        for k in 0..env.cells[2] {
+            for j in 0..env.cells[1] {
+                for i in 0..env.cells[0] {
+                    out.push(env.centre(&[i, j, k]));
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn a_removed_block_is_the_void_volume() {
+        let l0 = 1e-3;
+        let env = Envelope::<3>::new(Vector3::new(0.0, 0.0, 0.0), [10, 8, 6], l0).unwrap();
+        let full = lattice3(&env);
+        let wp = vec![true; full.len()];
+        assert!(void_cells(&env, &full, &wp, &|_| false).is_empty());
+        // Remove a 3 x 2 x 2 block at x 2..5, y 3..5, z 1..3 (below the top layer z = 5).
+        let pos: Vec<_> = full
+            .iter()
+            .copied()
+            .filter(|x| {
+                let c = env.cell_of(x).unwrap();
+                !((2..5).contains(&c[0]) && (3..5).contains(&c[1]) && (1..3).contains(&c[2]))
+            })
+            .collect();
+        let wp = vec![true; pos.len()];
+        let voids = void_cells(&env, &pos, &wp, &|_| false);
+        assert_eq!(voids.len(), 12);
+        assert!((voids.len() as f64 * env.cell_volume() * 1e9 - 12.0).abs() < 1e-9);
+        // Cells excluded (inside the tool) are not voids.
+        let voids = void_cells(&env, &pos, &wp, &|x: &Vector3<f64>| x.x < 3e-3);
+        assert_eq!(voids.len(), 8);
+    }
+
+    #[test]
+    fn cells_above_the_local_free_surface_are_not_voids() {
+        let l0 = 1e-3;
+        let env = Envelope::<3>::new(Vector3::zeros(), [4, 4, 5], l0).unwrap();
+        // The top two layers of column (1, 1) are gone: a dent in the surface, not a void.
+        let pos: Vec<_> = lattice3(&env)
+            .into_iter()
+            .filter(|x| {
+                let c = env.cell_of(x).unwrap();
+                !(c[0] == 1 && c[1] == 1 && c[2] >= 3)
+            })
+            .collect();
+        let wp = vec![true; pos.len()];
+        assert!(void_cells(&env, &pos, &wp, &|_| false).is_empty());
+        // A hole under the surface of that column is one.
+        let pos: Vec<_> = pos
+            .into_iter()
+            .filter(|x| {
+                let c = env.cell_of(x).unwrap();
+                !(c[0] == 1 && c[1] == 1 && c[2] == 1)
+            })
+            .collect();
+        let wp = vec![true; pos.len()];
+        assert_eq!(void_cells(&env, &pos, &wp, &|_| false), vec![[1, 1, 1]]);
+        // A shifted (non-lattice) particle still fills its cell.
+        let moved: Vec<_> = pos
+            .iter()
+            .map(|x| x + Vector3::new(0.3, -0.2, 0.1) * l0)
+            .collect();
+        assert_eq!(void_cells(&env, &moved, &wp, &|_| false), vec![[1, 1, 1]]);
+    }
+
+    #[test]
+    fn plan_view_voids_and_plate_envelope() {
+        let l0 = 0.5e-3;
+        let env = Envelope::<2>::new(Vector2::new(1e-3, 1e-3), [6, 4], l0).unwrap();
+        let mut pos = Vec::new();
+        for j in 0..4 {
+            for i in 0..6 {
+                if (i, j) != (2, 1) && (i, j) != (3, 1) {
+                    pos.push(env.centre(&[i, j]));
+                }
+            }
+        }
+        let wp = vec![true; pos.len()];
+        let v = void_cells(&env, &pos, &wp, &|_| false);
+        assert_eq!(v, vec![[2, 1], [3, 1]]);
+        // The row mm^2 figure: two cells of 0.25 mm^2.
+        let d = FswDiagnostics {
+            void_volume: v.len() as f64 * env.cell_volume(),
+            void_behind: 0.0,
+            weld_length: 0.0,
+            low_density_share: 0.0,
+            flash_volume: 0.0,
+            spike: 0.0,
+            temperature_p999: 293.0,
+        };
+        assert!((d.row(2)[0] - 0.5).abs() < 1e-12);
+        assert_eq!(d.row(2)[1], 0.0);
+
+        let plate = PlateSpec {
+            length: 10e-3,
+            width: 6e-3,
+            thickness: 3e-3,
+            spacing: 1e-3,
+            edge_layers: 2,
+        };
+        let e3 = Envelope::<3>::of_plate(&plate).unwrap();
+        assert_eq!(e3.cells, [6, 2, 1]);
+        assert_eq!(e3.origin, Vector3::new(2e-3, 2e-3, 2e-3));
+        let e2 = Envelope::<2>::of_plate(&plate).unwrap();
+        assert_eq!(e2.cells, [6, 2]);
+        assert!(Envelope::<2>::new(Vector2::zeros(), [0, 3], 1.0).is_err());
+        assert!(Envelope::<2>::new(Vector2::zeros(), [1, 3], 0.0).is_err());
+    }
+
+    #[test]
+    fn low_density_share_counts_interior_particles_only() {
+        let l0 = 1e-3;
+        let env = Envelope::<3>::new(Vector3::zeros(), [4, 4, 6], l0).unwrap();
+        let pos = lattice3(&env);
+        let wp = vec![true; pos.len()];
+        let n0 = 10.0;
+        // Surface layers (within r_e = 2.1 l0 of the column top at z = 5.5 l0: k = 4, 5, and
+        // k = 3 at 3.5 l0 > 5.5 - 2.1) are left out: interior k = 0..3 = 3 layers of 16.
+        let mut n = vec![n0; pos.len()];
+        // Low density on the top layer (surface, not counted) and on 4 interior particles.
+        for (i, x) in pos.iter().enumerate() {
+            let c = env.cell_of(x).unwrap();
+            if c[2] == 5 || (c[2] == 1 && c[0] < 2 && c[1] < 2) {
+                n[i] = 0.85 * n0;
+            }
+        }
+        let share = low_density_share(&env, &pos, &wp, &n, n0, 2.1 * l0);
+        assert!((share - 4.0 / 48.0).abs() < 1e-12, "{share}");
+        // Tool or edge particles do not count.
+        let none = vec![false; pos.len()];
+        assert_eq!(low_density_share(&env, &pos, &none, &n, n0, 2.1 * l0), 0.0);
+        // 2-D: every workpiece particle counts.
+        let p2 = vec![Vector2::new(0.5e-3, 0.5e-3), Vector2::new(1.5e-3, 0.5e-3)];
+        let e2 = Envelope::<2>::new(Vector2::zeros(), [2, 1], l0).unwrap();
+        let share = low_density_share(&e2, &p2, &[true, true], &[8.0, 10.0], 10.0, 2.1e-3);
+        assert_eq!(share, 0.5);
+    }
+
+    #[test]
+    fn flash_counts_workpiece_above_the_top_outside_the_shoulder() {
+        let l0 = 1e-3;
+        let pos = vec![
+            Vector3::new(0.0, 0.0, 6.5e-3),  // above, under the shoulder
+            Vector3::new(8e-3, 0.0, 6.5e-3), // above, outside: flash
+            Vector3::new(0.0, 9e-3, 6.2e-3), // above, outside: flash
+            Vector3::new(9e-3, 0.0, 5.5e-3), // below the top
+            Vector3::new(9e-3, 1e-3, 7e-3),  // a tool particle
+        ];
+        let wp = [true, true, true, true, false];
+        let v = flash_volume(&pos, &wp, 6e-3, &Vector3::zeros(), 5e-3, l0);
+        assert!((v - 2e-9).abs() < 1e-21);
+        let p2 = vec![Vector2::new(9e-3, 9e-3)];
+        assert_eq!(
+            flash_volume(&p2, &[true], 0.0, &Vector3::zeros(), 1e-3, l0),
+            0.0
+        );
+    }
+
+    #[test]
+    fn spike_indicator_sees_one_hot_particle() {
+        // 2000 particles at 500 K and one at 900 K: the 99.9th percentile (rank 2000 of 2001)
+        // is 500 K, the indicator 400 K.
+        let t = std::iter::repeat_n(500.0, 2000).chain(std::iter::once(900.0));
+        let (max, p, s) = spike_indicator(t);
+        assert_eq!((max, p, s), (900.0, 500.0, 400.0));
+        // A smooth field: the indicator is the top 0.1 % spread only.
+        let t = (0..1000).map(|i| 300.0 + i as f64 * 0.1);
+        let (_, p, s) = spike_indicator(t);
+        assert!(
+            (p - 399.8).abs() < 1e-9 && (s - 0.1).abs() < 1e-9,
+            "{p} {s}"
+        );
+        assert!(spike_indicator(std::iter::empty()).0.is_nan());
+    }
+}
