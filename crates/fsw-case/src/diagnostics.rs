@@ -161,9 +161,9 @@ impl<const D: usize> Envelope<D> {
     /// The cell of linear index `idx`.
     fn unlinear(&self, mut idx: usize) -> [usize; D] {
         let mut c = [0usize; D];
-        for k in 0..D {
-            c[k] = idx % self.cells[k];
-            idx /= self.cells[k];
+        for (ck, &n) in c.iter_mut().zip(&self.cells) {
+            *ck = idx % n;
+            idx /= n;
         }
         c
     }
