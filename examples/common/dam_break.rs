@@ -43,7 +43,7 @@ pub fn run<L: LinearSolver>(
         TimeStepControl::Fixed(dt),
     );
     cfg.pressure.compressibility = 0.45e-9;
-    cfg.collision = Some(Collision::default());
+    cfg.regularisation = ParticleRegularisation::Collision(Collision::default());
     let mut step = SemiImplicitStep::new(
         cfg,
         InverseDistance,

@@ -7,9 +7,13 @@
 //! `cutoff`. Operators recompute distances from the current positions and the weight vanishes
 //! beyond `r_e <= cutoff`, so the extra pairs cost time, not accuracy. The stored
 //! [`NeighborList::distances`] are those of the last build.
+//!
+//! In a periodic box ([`VerletNeighbors::with_periodic`]) displacements are minimum-image
+//! displacements, so a particle wrapped back into the box does not count as having moved `L`.
 
 use crate::error::{check_radius, KernelError, Result};
 use crate::neighbor::{NeighborList, NeighborSearch};
+use crate::periodic::PeriodicBox;
 use nalgebra::SVector;
 use rayon::prelude::*;
 
@@ -52,14 +56,26 @@ impl<const D: usize> VerletNeighbors<D> {
         })
     }
 
+    /// The same list in the periodic box `b` (see [`NeighborSearch::with_periodic`]; every
+    /// periodic length must be at least 3 times `cutoff + skin`).
+    pub fn with_periodic(mut self, b: PeriodicBox<D>) -> Result<Self> {
+        self.search = self.search.with_periodic(b)?;
+        Ok(self)
+    }
+
     /// Makes the list valid for `positions`; returns `true` when it had to rebuild.
     pub fn update(&mut self, positions: &[SVector<f64, D>]) -> Result<bool> {
+        let periodic = self.search.periodic().copied();
         let stale = positions.len() != self.reference.len() || {
-            let max2 = positions
-                .par_iter()
-                .zip(self.reference.par_iter())
-                .map(|(p, q)| (p - q).norm_squared())
-                .reduce(|| 0.0, f64::max);
+            let pairs = positions.par_iter().zip(self.reference.par_iter());
+            let max2 = match &periodic {
+                None => pairs
+                    .map(|(p, q)| (p - q).norm_squared())
+                    .reduce(|| 0.0, f64::max),
+                Some(b) => pairs
+                    .map(|(p, q)| b.minimum_image(&(p - q)).norm_squared())
+                    .reduce(|| 0.0, f64::max),
+            };
             // NaN positions must force a rebuild, which reports them.
             max2.is_nan() || 2.0 * max2.sqrt() > self.skin
         };
@@ -178,6 +194,10 @@ pub(crate) fn filter_with<const D: usize>(
 ) {
     let n = list.len();
     let r2 = radius * radius;
+    // Minimum-image distances on a periodic list (its periods are carried over).
+    let periods: Option<SVector<f64, D>> = list
+        .periods()
+        .map(|l| SVector::<f64, D>::from_iterator(l.iter().copied()));
     let tasks = n.div_ceil(FILTER_ROWS);
     chunks.counts.resize_with(tasks, Vec::new);
     chunks.lens.resize(tasks, 0);
@@ -205,7 +225,11 @@ pub(crate) fn filter_with<const D: usize>(
                 let before = k;
                 // Branch-free: every candidate is written, the cursor advances on a hit.
                 for &j in list.neighbors(i) {
-                    let d2 = (positions[j as usize] - xi).norm_squared();
+                    let mut d = positions[j as usize] - xi;
+                    if let Some(l) = &periods {
+                        d = crate::periodic::minimum_image(&d, l);
+                    }
+                    let d2 = d.norm_squared();
                     idx[k] = j;
                     dist[k] = d2;
                     k += (d2 <= r2) as usize;
@@ -248,5 +272,6 @@ pub(crate) fn filter_with<const D: usize>(
         a.copy_from_slice(ci);
         b.copy_from_slice(cd);
     });
-    *out = NeighborList::from_trusted_parts(radius, offsets, indices, distances);
+    *out = NeighborList::from_trusted_parts(radius, offsets, indices, distances)
+        .with_periods(list.periods().unwrap_or(&[]));
 }
