@@ -59,6 +59,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             arrow_every: 1,
             include: None,
             axis_labels: ["x along the weld (mm)", "z (mm)"],
+            colours: Default::default(),
         },
         &plane,
     )?;

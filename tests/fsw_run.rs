@@ -5,16 +5,14 @@ use mps_fsw::fsw_case::*;
 use std::path::PathBuf;
 use std::process::Command;
 
-const PLAN: &str = include_str!("../scenes/plan_view.toml");
+mod common;
+use common::tiny_plan;
+
 const MODEL1: &str = include_str!("../scenes/model1_cylindrical.toml");
 
 /// The plan-view scene shrunk to a few hundred particles and 20 steps.
 fn tiny_plan_view() -> String {
-    PLAN.replace("length_mm = 24.0", "length_mm = 10.0")
-        .replace("width_mm = 16.0", "width_mm = 8.0")
-        .replace("spacing_mm = 0.25", "spacing_mm = 0.5")
-        .replace("end_s = 0.1", "end_s = 0.002")
-        .replace("output_every = 100", "output_every = 10")
+    tiny_plan(20)
 }
 
 fn scratch(name: &str) -> PathBuf {
@@ -51,6 +49,11 @@ fn a_run_writes_every_output_atomically() {
         "temperature.png",
         "speed.png",
         "summary.txt",
+        "probes.csv",
+        "probes.png",
+        "tracer_plan_000000.png",
+        "tracer_plan_000020.png",
+        "tracer_paths.png",
     ] {
         let meta = std::fs::metadata(out.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
         assert!(meta.len() > 0, "{f} is empty");
@@ -58,6 +61,14 @@ fn a_run_writes_every_output_atomically() {
     let csv = std::fs::read_to_string(out.join("series.csv")).unwrap();
     assert_eq!(csv.lines().count(), 3, "header + one row per output step");
     assert!(csv.starts_with("time_s,peak_temperature_K"));
+    let probes = std::fs::read_to_string(out.join("probes.csv")).unwrap();
+    assert!(probes.starts_with("time_s,phase,AS_K,RS_K\n"), "{probes}");
+    // a sample every output_every / 10 = 1 step, and one at t = 0
+    assert_eq!(probes.lines().count(), 1 + 21);
+    let summary = std::fs::read_to_string(out.join("summary.txt")).unwrap();
+    for line in ["material              A1100", "contact               sticking", "heat split", "asymmetry", "probe peaks"] {
+        assert!(summary.contains(line), "{line}: {summary}");
+    }
     // No temporary file is left behind.
     for entry in std::fs::read_dir(&out).unwrap() {
         let name = entry.unwrap().file_name().to_string_lossy().into_owned();

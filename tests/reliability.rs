@@ -22,39 +22,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-const PLAN: &str = include_str!("../scenes/plan_view.toml");
-const QUICK: &str = include_str!("../scenes/quick.toml");
-
-/// The plan view shrunk to 320 particles; `steps` steps of 1e-4 s, a frame every 10.
-fn tiny_plan(steps: u32) -> String {
-    PLAN.replace("length_mm = 24.0", "length_mm = 10.0")
-        .replace("width_mm = 16.0", "width_mm = 8.0")
-        .replace("spacing_mm = 0.25", "spacing_mm = 0.5")
-        .replace("end_s = 0.1", &format!("end_s = {}", steps as f64 * 1e-4))
-        .replace("output_every = 100", "output_every = 10")
-}
-
-/// The quick 3-D scene shrunk to about 5 800 particles (a 6 mm shoulder, 2 mm probe, 4 mm
-/// plate); `steps` steps, a frame every 10.
-fn tiny_volume(steps: u32) -> String {
-    QUICK
-        .replace("length_mm = 24.0", "length_mm = 14.0")
-        .replace("width_mm = 20.0", "width_mm = 12.0")
-        .replace("thickness_mm = 6.0", "thickness_mm = 4.0")
-        .replace("shoulder_diameter_mm = 12.0", "shoulder_diameter_mm = 6.0")
-        .replace("probe_length_mm = 4.0", "probe_length_mm = 1.5")
-        .replace("probe_diameter_mm = 4.0", "probe_diameter_mm = 2.0")
-        .replace("probe_tip_diameter_mm = 4.0", "probe_tip_diameter_mm = 2.0")
-        .replace("end_s = 0.1", &format!("end_s = {}", steps as f64 * 1e-4))
-        .replace("output_every = 100", "output_every = 10")
-}
-
-fn validated(text: &str) -> ValidatedScene {
-    SceneConfig::parse(text, "test")
-        .unwrap()
-        .validate("test")
-        .unwrap()
-}
+mod common;
+use common::{tiny_plan, tiny_volume, validated, QUICK};
 
 /// A fresh scratch directory of this test process.
 fn scratch(name: &str) -> PathBuf {
@@ -114,6 +83,15 @@ fn assert_same_run(a: &Path, b: &Path) {
         std::fs::read(b.join("particles.pvd")).unwrap()
     );
     assert_eq!(csv_without_timing(a), csv_without_timing(b));
+    for f in names(a)
+        .into_iter()
+        .filter(|n| n.ends_with(".png") || n == "probes.csv")
+    {
+        assert!(
+            std::fs::read(a.join(&f)).unwrap() == std::fs::read(b.join(&f)).unwrap(),
+            "{f} differs between {a:?} and {b:?}"
+        );
+    }
     assert_eq!(summary_without_timing(a), summary_without_timing(b));
     for d in [a, b] {
         assert!(
@@ -171,8 +149,13 @@ fn stop_and_resume(scene: &ValidatedScene, dir: &Path, stop_at: u64) {
 #[test]
 fn a_stopped_and_resumed_run_is_bitwise_identical_to_an_uninterrupted_one() {
     let t = Instant::now();
+    // The plan view also with the state of issue 11: a Coulomb contact (its state evolves),
+    // temperature-dependent AA6061, a dwell before the weld, probes and tracers.
+    let coulomb = tiny_plan(120)
+        + "\n[contact]\nmodel = \"coulomb\"\nfriction_coefficient = 0.4\n\n[material]\npreset = \"AA6061\"\n\n[process]\ndwell_s = 0.004\n";
     for (name, text, steps, stop_at) in [
         ("plan", tiny_plan(120), 120, 55),
+        ("plan-coulomb", coulomb, 120, 47),
         ("volume", tiny_volume(30), 30, 17),
     ] {
         let scene = validated(&text);
@@ -264,7 +247,7 @@ fn assert_consistent(dir: &Path, scene: &ValidatedScene) {
         Err(_) => Vec::new(),
     };
     for (i, r) in rows.iter().enumerate() {
-        assert_eq!(r.len(), 18);
+        assert_eq!(r.len(), mps_fsw::fsw_case::run::SERIES_COLUMNS.len());
         let step = ((i + 1) * scene.output_every) as u64;
         let name = format!("frame_{:06}.vtu", step.min(scene.total_steps()));
         assert!(frames.contains(&name), "CSV row {i} has no frame {name}");

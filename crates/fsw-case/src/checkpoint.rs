@@ -19,7 +19,7 @@
 //! dimension. The checksum detects corruption, not tampering.
 
 use crate::output::write_atomic;
-use crate::simulation::{EnergyTotals, SimulationState};
+use crate::simulation::{EnergyTotals, HeatSplit, SimulationState};
 use mps_solvers::{ParticleKind, Particles};
 use nalgebra::{SMatrix, SVector};
 use std::path::Path;
@@ -28,7 +28,7 @@ use std::path::Path;
 pub const CHECKPOINT_FILE: &str = "checkpoint.bin";
 
 /// Version of the checkpoint layout; bumped whenever the payload changes.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 
 const MAGIC: &[u8; 8] = b"MPSFSWCK";
 
@@ -81,8 +81,9 @@ pub enum CheckpointError {
 pub struct DriverState {
     /// Steps of the whole run.
     pub total_steps: u64,
-    /// Sums over the second half of the run so far: torque, `omega M`, dissipation, count.
-    pub half_sums: [f64; 3],
+    /// Sums over the second half of the run so far: torque, `omega M`, dissipation, friction
+    /// heat.
+    pub half_sums: [f64; 4],
     /// Steps summed in [`half_sums`](Self::half_sums).
     pub half_count: u64,
     /// Viscous and pressure iterations summed over all steps.
@@ -97,6 +98,10 @@ pub struct DriverState {
     pub series_rows: Vec<Vec<f64>>,
     /// Entries of `particles.pvd` so far: time (s) and frame file name.
     pub frames: Vec<(f64, String)>,
+    /// Rows of `probes.csv` so far (time, phase, one temperature per probe).
+    pub probe_rows: Vec<Vec<f64>>,
+    /// Samples of the tracer paths so far (time, then the positions of the seeded particles).
+    pub tracer_rows: Vec<Vec<f64>>,
 }
 
 /// A whole checkpoint: the simulation state and the driver state.
@@ -297,6 +302,11 @@ impl<const D: usize> Checkpoint<D> {
         }
         w.vectors(&s.neighbor_reference);
         w.f64s(s.viscous_warm_start.iter().copied());
+        w.f64s(s.contact_state.iter().copied());
+        let h = &s.heat_split;
+        for v in [h.generated, h.workpiece, h.tool, h.backing] {
+            w.f64(v);
+        }
         let d = &self.driver;
         w.u64(d.total_steps);
         w.f64s(d.half_sums.iter().copied());
@@ -314,6 +324,12 @@ impl<const D: usize> Checkpoint<D> {
         for (t, name) in &d.frames {
             w.f64(*t);
             w.bytes(name.as_bytes());
+        }
+        for rows in [&d.probe_rows, &d.tracer_rows] {
+            w.u64(rows.len() as u64);
+            for r in rows {
+                w.f64s(r.iter().copied());
+            }
         }
         let payload = w.0;
 
@@ -376,11 +392,19 @@ impl<const D: usize> Checkpoint<D> {
         };
         let neighbor_reference: Vec<SVector<f64, D>> = r.vectors()?;
         let viscous_warm_start = r.f64s()?;
+        let contact_state = r.f64s()?;
+        let heat_split = HeatSplit {
+            generated: r.f64()?,
+            workpiece: r.f64()?,
+            tool: r.f64()?,
+            backing: r.f64()?,
+            air: 0.0,
+        };
         let total_steps = r.u64()?;
         let sums = r.f64s()?;
-        let half_sums: [f64; 3] = sums
+        let half_sums: [f64; 4] = sums
             .try_into()
-            .map_err(|_| "the second-half sums are not three values".to_string())?;
+            .map_err(|_| "the second-half sums are not four values".to_string())?;
         let half_count = r.u64()?;
         let iterations = (r.u64()?, r.u64()?);
         let last_peak = r.f64()?;
@@ -397,6 +421,12 @@ impl<const D: usize> Checkpoint<D> {
                 Ok((t, name))
             })
             .collect::<Result<Vec<_>, String>>()?;
+        let mut rows = || -> Result<Vec<Vec<f64>>, String> {
+            let n = r.len(8)?;
+            (0..n).map(|_| r.f64s()).collect()
+        };
+        let probe_rows = rows()?;
+        let tracer_rows = rows()?;
         if r.at != payload.len() {
             return Err(format!(
                 "{} bytes left over after the state",
@@ -421,6 +451,8 @@ impl<const D: usize> Checkpoint<D> {
                 totals,
                 neighbor_reference,
                 viscous_warm_start,
+                contact_state,
+                heat_split,
             },
             driver: DriverState {
                 total_steps,
@@ -432,6 +464,8 @@ impl<const D: usize> Checkpoint<D> {
                 wall_seconds,
                 series_rows,
                 frames,
+                probe_rows,
+                tracer_rows,
             },
         })
     }
@@ -485,11 +519,14 @@ mod tests {
         }
         sim.totals.plastic_heat = 12.5;
         sim.viscous_warm_start = vec![0.5, -1.25, 3.0, 1e-300, 7.0, f64::MIN_POSITIVE];
+        sim.contact_state = vec![1.0, 0.25, 0.0];
+        sim.heat_split.generated = 4.5;
+        sim.heat_split.backing = -1e-300;
         Checkpoint {
             sim,
             driver: DriverState {
                 total_steps: 20,
-                half_sums: [1.0, 2.0, f64::MIN_POSITIVE],
+                half_sums: [1.0, 2.0, f64::MIN_POSITIVE, 0.5],
                 half_count: 3,
                 iterations: (40, 11),
                 last_peak: 300.0,
@@ -497,6 +534,8 @@ mod tests {
                 wall_seconds: 1.5,
                 series_rows: vec![vec![0.1, 2.0], vec![0.2, 3.0]],
                 frames: vec![(0.0, "frame_000000.vtu".into())],
+                probe_rows: vec![vec![0.0, 2.0, 293.0], vec![]],
+                tracer_rows: vec![vec![0.1, 1e-3, 2e-3]],
             },
         }
     }
@@ -510,6 +549,8 @@ mod tests {
         assert_eq!(back.sim, c.sim);
         assert!(back.driver.last_max_speed.is_nan());
         assert_eq!(back.driver.series_rows, c.driver.series_rows);
+        assert_eq!(back.driver.probe_rows, c.driver.probe_rows);
+        assert_eq!(back.driver.tracer_rows, c.driver.tracer_rows);
     }
 
     #[test]

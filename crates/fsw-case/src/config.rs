@@ -26,10 +26,19 @@
 //! dt_s = 1.0e-4
 //! end_s = 0.82
 //! output_every = 100
+//! # probe_every = 10            # thermocouple and tracer samples (default output_every / 10)
 //! ```
+//!
+//! Optional tables: `[scene]` (the model), `[physics]` (switches and numerics), `[material]` and
+//! `[tool_material]` ([`crate::material`]), `[process]` (plunge, dwell, weld; [`ProcessConfig`]),
+//! `[contact]` ([`crate::contact`]) and `[[probe]]` thermocouples ([`crate::probes`]).
 
+use crate::contact::{ContactConfig, ContactModel};
 use crate::error::{short, FswError};
+use crate::material::{MaterialConfig, SceneMaterials, ToolMaterialConfig};
 use crate::motion::{ThreadDirection, ToolMotion};
+use crate::probes::{validate_probes, ProbeConfig, ProbeSpec};
+use crate::process::ProcessSchedule;
 use crate::scene::PlateSpec;
 use crate::simulation::{FswPhysics, FswPressureSource, SolverChoice};
 use crate::tool::{ConicalProbe, CylindricalProbe, FlatShoulder, Tool, ToolShape};
@@ -149,6 +158,29 @@ pub struct TimeConfig {
     pub end_s: f64,
     /// Steps between outputs.
     pub output_every: usize,
+    /// Steps between thermocouple-probe and tracer samples (default `output_every / 10`, at
+    /// least 1).
+    pub probe_every: Option<usize>,
+}
+
+/// `[process]` (optional): the plunge, dwell and weld phases ([`crate::process`]). Without it
+/// (or with none of its keys) the run is the paper's weld phase alone: the shoulder face on the
+/// plate's top, welding from `t = 0`.
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct ProcessConfig {
+    /// Plunge speed (mm/min): the tool starts above the plate and descends at this speed until
+    /// the shoulder face is `plunge_depth_mm` below the top. Absent: no plunge.
+    pub plunge_speed_mm_per_min: Option<f64>,
+    /// Gap between the probe tip and the plate's top at `t = 0` (mm; default one particle
+    /// spacing). Negative: the probe starts that far inside the plate (a pilot hole), which
+    /// shortens the plunge.
+    pub plunge_start_gap_mm: Option<f64>,
+    /// Depth of the shoulder face below the plate's top once plunged (mm, default 0; typical
+    /// 0.1 to 0.3). Without a plunge the tool starts at this depth.
+    pub plunge_depth_mm: Option<f64>,
+    /// Dwell time (s, default 0): rotation in place between plunge and weld.
+    pub dwell_s: Option<f64>,
 }
 
 /// Which model a scene runs.
@@ -269,7 +301,8 @@ pub const MIN_TOLERANCE: f64 = 1e-14;
 pub const MIN_AMBIENT: f64 = 200.0;
 
 impl PhysicsConfig {
-    fn resolve(&self) -> Result<FswPhysics, FswError> {
+    /// The physics of the scene; `solidus` (K) bounds the ambient temperature.
+    fn resolve(&self, solidus: f64) -> Result<FswPhysics, FswError> {
         let d = FswPhysics::default();
         // `key`'s value in [lo, hi] (NaN refused first), or the default when absent.
         let ranged =
@@ -301,13 +334,12 @@ impl PhysicsConfig {
         let ambient = match self.ambient_k {
             None => d.ambient,
             Some(t) => {
-                let solidus = materials::presets::a1100().solidus();
                 if !(t.is_finite() && t >= MIN_AMBIENT && t < solidus) {
                     return Err(FswError::key(
                         "physics.ambient_k",
                         t,
                         format!(
-                            "the ambient temperature must lie in [{}, {}) K (the material data hold from about room temperature up to the A1100 solidus, {} K): e.g. 293",
+                            "the ambient temperature must lie in [{}, {}) K (the material data hold from about room temperature up to the workpiece's solidus, {} K): e.g. 293",
                             short(MIN_AMBIENT),
                             short(solidus),
                             short(solidus)
@@ -442,6 +474,21 @@ pub struct SceneConfig {
     /// Physics switches and numerics (optional).
     #[serde(default)]
     pub physics: PhysicsConfig,
+    /// The workpiece material (optional; default A1100, the paper's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub material: Option<MaterialConfig>,
+    /// The tool material (optional; default the paper's tool).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tool_material: Option<ToolMaterialConfig>,
+    /// Plunge, dwell and weld (optional; default the weld alone).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub process: Option<ProcessConfig>,
+    /// Contact condition (optional; default sticking).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contact: Option<ContactConfig>,
+    /// Thermocouple probes (optional).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub probe: Vec<ProbeConfig>,
 }
 
 /// A probe of either shape, for scenes chosen at run time.
@@ -494,6 +541,9 @@ pub const MAX_STEPS: u64 = 1_000_000_000;
 /// Most outputs (VTU frames and CSV rows) a run may write (`steps / output_every`).
 pub const MAX_OUTPUTS: u64 = 100_000;
 
+/// Most probe and tracer samples a run may take (`steps / probe_every`).
+pub const MAX_PROBE_SAMPLES: u64 = 100_000;
+
 /// A validated scene in SI units, ready to build particles from.
 #[derive(Debug)]
 pub struct ValidatedScene {
@@ -501,7 +551,8 @@ pub struct ValidatedScene {
     pub plate: PlateSpec,
     /// Tool geometry (m).
     pub tool: Tool<AnyProbe>,
-    /// Tool motion (SI); the tool starts at the plate's centre, shoulder face on the surface.
+    /// Tool motion (SI): `start` is the plunged position (above the plate's centre, shoulder
+    /// face `process.plunge_depth_mm` below the top); with a plunge the tool starts above it.
     pub motion: ToolMotion,
     /// Time step (s).
     pub dt: f64,
@@ -513,6 +564,14 @@ pub struct ValidatedScene {
     pub kind: SceneKind,
     /// Physics switches and numerics.
     pub physics: FswPhysics,
+    /// Workpiece and tool materials.
+    pub materials: SceneMaterials,
+    /// Contact condition.
+    pub contact: ContactModel,
+    /// Thermocouple probes.
+    pub probes: Vec<ProbeSpec>,
+    /// Steps between probe and tracer samples.
+    pub probe_every: usize,
     /// The scene file it was validated from.
     pub config: SceneConfig,
 }
@@ -628,7 +687,11 @@ impl SceneConfig {
         plate_len("plate.width_mm", p.width_mm, "the plate width")?;
         plate_len("plate.thickness_mm", p.thickness_mm, "the plate thickness")?;
         finite_positive("plate.spacing_mm", p.spacing_mm, "the particle spacing")?;
-        let physics = self.physics.resolve()?;
+        let materials =
+            crate::material::resolve(self.material.as_ref(), self.tool_material.as_ref())?;
+        let physics = self.physics.resolve(materials.solidus())?;
+        let contact = self.contact.unwrap_or_default().resolve()?;
+        let process = self.process.unwrap_or_default();
         // Edge particles need the full kernel support behind the workpiece.
         let support = physics.re_over_l0.ceil() as usize;
         if p.edge_layers < support {
@@ -775,17 +838,101 @@ impl SceneConfig {
                 "a plan view (scene.kind = \"plan_view\") has no tilt: set tilt_deg = 0.0",
             ));
         }
+        if plan {
+            for (key, v) in [
+                ("process.plunge_speed_mm_per_min", process.plunge_speed_mm_per_min),
+                ("process.plunge_start_gap_mm", process.plunge_start_gap_mm),
+                ("process.plunge_depth_mm", process.plunge_depth_mm),
+            ] {
+                if let Some(v) = v {
+                    return Err(FswError::key(
+                        key,
+                        v,
+                        "a plan view (scene.kind = \"plan_view\") has no depth: remove the plunge keys (process.dwell_s is allowed)",
+                    ));
+                }
+            }
+        }
+        let depth = match process.plunge_depth_mm {
+            None => 0.0,
+            Some(d) if d.is_finite() && d >= 0.0 && d <= t.shoulder_height_mm => d,
+            Some(d) => {
+                return Err(FswError::key(
+                    "process.plunge_depth_mm",
+                    d,
+                    format!(
+                        "the shoulder's plunge depth below the plate's top lies in [0, tool.shoulder_height_mm = {}] mm (typical 0.1 to 0.3)",
+                        short(t.shoulder_height_mm)
+                    ),
+                ))
+            }
+        };
         let max_probe = p.thickness_mm - edge - p.spacing_mm;
-        if !plan && t.probe_length_mm > max_probe {
+        if !plan && t.probe_length_mm + depth > max_probe {
+            let (key, value) = if depth > 0.0 {
+                ("process.plunge_depth_mm", depth)
+            } else {
+                ("tool.probe_length_mm", t.probe_length_mm)
+            };
             return Err(FswError::key(
-                "tool.probe_length_mm",
-                t.probe_length_mm,
+                key,
+                value,
                 format!(
-                    "the probe would reach the rigid bottom layers: at most {} mm (plate.thickness_mm minus the edge layers and one spacing); shorten it or thicken the plate",
+                    "the probe would reach the rigid bottom layers: the probe length plus the plunge depth is at most {} mm (plate.thickness_mm minus the edge layers and one spacing); shorten the probe, plunge less or thicken the plate",
                     short(max_probe)
                 ),
             ));
         }
+        let (plunge_speed, plunge_height) = match process.plunge_speed_mm_per_min {
+            None => {
+                if let Some(g) = process.plunge_start_gap_mm {
+                    return Err(FswError::key(
+                        "process.plunge_start_gap_mm",
+                        g,
+                        "a start gap needs a plunge: give process.plunge_speed_mm_per_min too, or remove the gap",
+                    ));
+                }
+                (0.0, 0.0)
+            }
+            Some(v) if v.is_finite() && v > 0.0 => {
+                let gap = process.plunge_start_gap_mm.unwrap_or(p.spacing_mm);
+                if !(gap.is_finite() && gap >= -t.probe_length_mm && gap <= p.thickness_mm) {
+                    return Err(FswError::key(
+                        "process.plunge_start_gap_mm",
+                        gap,
+                        format!(
+                            "the gap between the probe tip and the plate's top at the start lies in [-tool.probe_length_mm, plate.thickness_mm] = [{}, {}] mm (negative: the probe starts inside, in a pilot hole)",
+                            short(-t.probe_length_mm),
+                            short(p.thickness_mm)
+                        ),
+                    ));
+                }
+                (v * MM / 60.0, (t.probe_length_mm + gap + depth) * MM)
+            }
+            Some(v) => {
+                return Err(FswError::key(
+                    "process.plunge_speed_mm_per_min",
+                    v,
+                    "the plunge speed must be finite and > 0 (mm/min; machines plunge at 5 to 100, a simulation may plunge faster)",
+                ))
+            }
+        };
+        let dwell = match process.dwell_s {
+            None => 0.0,
+            Some(d) if d.is_finite() && d >= 0.0 => d,
+            Some(d) => {
+                return Err(FswError::key(
+                    "process.dwell_s",
+                    d,
+                    "the dwell time must be finite and >= 0 (s)",
+                ))
+            }
+        };
+        let schedule = ProcessSchedule {
+            plunge_height,
+            plunge_speed,
+            dwell,
+        };
         if !(t.rotation_rpm.is_finite() && t.rotation_rpm != 0.0) {
             return Err(FswError::key(
                 "tool.rotation_rpm",
@@ -807,7 +954,7 @@ impl SceneConfig {
                 "the thread pitch must be finite and >= 0 (mm per revolution; 0 disables the thread)",
             ));
         }
-        let top = if plan { 0.0 } else { plate.thickness };
+        let top = if plan { 0.0 } else { plate.thickness - depth * MM };
         let start = Vector3::new(0.5 * plate.length, 0.5 * plate.width, top);
         let mut motion = ToolMotion::from_paper_units(
             t.rotation_rpm,
@@ -820,6 +967,7 @@ impl SceneConfig {
             ThreadDirectionConfig::TowardTip => ThreadDirection::TowardTip,
             ThreadDirectionConfig::TowardShoulder => ThreadDirection::TowardShoulder,
         };
+        motion.schedule = schedule;
         let time = &self.time;
         finite_positive("time.dt_s", time.dt_s, "the time step (s)")?;
         finite_positive("time.end_s", time.end_s, "the end time (s)")?;
@@ -853,6 +1001,29 @@ impl SceneConfig {
                 "write an output at least every N >= 1 steps",
             ));
         }
+        let probe_every = match time.probe_every {
+            None => (time.output_every / 10).max(1),
+            Some(0) => {
+                return Err(FswError::key(
+                    "time.probe_every",
+                    0.0,
+                    "sample the probes at least every N >= 1 steps",
+                ))
+            }
+            Some(n) => n,
+        };
+        if steps / probe_every as f64 > MAX_PROBE_SAMPLES as f64 {
+            return Err(FswError::key(
+                "time.probe_every",
+                probe_every as f64,
+                format!(
+                    "{} steps would take more than {} probe samples: use probe_every >= {}",
+                    short(steps),
+                    short(MAX_PROBE_SAMPLES as f64),
+                    (steps / MAX_PROBE_SAMPLES as f64).ceil()
+                ),
+            ));
+        }
         let outputs = steps / time.output_every as f64;
         if outputs > MAX_OUTPUTS as f64 {
             return Err(FswError::key(
@@ -874,7 +1045,7 @@ impl SceneConfig {
         } else {
             shoulder.radius()
         };
-        let travel = motion.traverse_speed * time.end_s;
+        let travel = motion.traverse_speed * schedule.weld_time(time.end_s);
         let margin = (edge + p.spacing_mm) * MM;
         let clear_x =
             start.x - radius >= margin && start.x + travel + radius <= plate.length - margin;
@@ -900,14 +1071,14 @@ impl SceneConfig {
         } else {
             motion.thread_pitch * motion.revolutions_per_second.abs()
         };
-        let u_max = radius * motion.omega().abs() + motion.traverse_speed + thread;
+        let u_max = radius * motion.omega().abs() + motion.traverse_speed.max(plunge_speed) + thread;
         let courant = time.dt_s * u_max / plate.spacing;
         if courant > MAX_COURANT {
             return Err(FswError::key(
                 "time.dt_s",
                 time.dt_s,
                 format!(
-                    "the time step breaks the Courant limit dt u_max / l0 <= {MAX_COURANT} (here {}) at the {} (u_max = R omega + traverse + thread pitch n_s = {} m/s): use dt_s <= {} or lower tool.rotation_rpm / tool.thread_pitch_mm",
+                    "the time step breaks the Courant limit dt u_max / l0 <= {MAX_COURANT} (here {}) at the {} (u_max = R omega + traverse or plunge speed + thread pitch n_s = {} m/s): use dt_s <= {} or lower tool.rotation_rpm / tool.thread_pitch_mm / process.plunge_speed_mm_per_min",
                     short(courant),
                     if plan { "probe" } else { "shoulder rim" },
                     short(u_max),
@@ -916,7 +1087,7 @@ impl SceneConfig {
             ));
         }
         if physics.heat && physics.heat_scheme == TimeScheme::ForwardEuler {
-            let limit = explicit_heat_dt(plan, &plate, &physics)?;
+            let limit = explicit_heat_dt(plan, &plate, &physics, &materials)?;
             if time.dt_s > limit {
                 return Err(FswError::key(
                     "time.dt_s",
@@ -928,6 +1099,13 @@ impl SceneConfig {
                 ));
             }
         }
+        let probes = validate_probes(
+            &self.probe,
+            plate.length,
+            plate.width,
+            plate.thickness,
+            plan,
+        )?;
         Ok(ValidatedScene {
             plate,
             tool: Tool { shoulder, probe },
@@ -937,6 +1115,10 @@ impl SceneConfig {
             output_every: time.output_every,
             kind: self.scene.kind,
             physics,
+            materials,
+            contact,
+            probes,
+            probe_every,
             config: self.clone(),
         })
     }
@@ -946,8 +1128,15 @@ impl SceneConfig {
 /// `stability_limit / max_i (S_i + g_i) / C_i` with `S_i = 2 D k_i* / lambda` on a full
 /// neighbourhood (`k_i*` the largest pair conductivity a particle of either material can have,
 /// its own or the harmonic mean with the other material), `g = h / l0` the largest
-/// heat-transfer coefficient: the limit the heat step checks at step 0.
-fn explicit_heat_dt(plan: bool, plate: &PlateSpec, physics: &FswPhysics) -> Result<f64, FswError> {
+/// heat-transfer coefficient: the limit the heat step checks at step 0. With
+/// temperature-dependent properties, the largest `k` and smallest `rho c_p` between the
+/// ambient temperature and the solidus.
+fn explicit_heat_dt(
+    plan: bool,
+    plate: &PlateSpec,
+    physics: &FswPhysics,
+    materials: &SceneMaterials,
+) -> Result<f64, FswError> {
     use mps_kernels::{InverseDistance, LatticeConstants};
     let l0 = plate.spacing;
     let re = physics.re_over_l0 * l0;
@@ -962,9 +1151,13 @@ fn explicit_heat_dt(plan: bool, plate: &PlateSpec, physics: &FswPhysics) -> Resu
             LatticeConstants::compute::<3, _>(&InverseDistance, re, l0)?.lambda,
         )
     };
-    let m = crate::simulation::FswMaterials::paper(physics.ambient);
-    let (kw, cw) = m.workpiece_thermal;
-    let (kt, ct) = m.tool_thermal;
+    let range = (physics.ambient, materials.solidus().max(physics.ambient));
+    let (kw, cw) = materials
+        .workpiece_thermal
+        .max_conductivity_and_min_capacity(range.0, range.1);
+    let (kt, ct) = materials
+        .tool_thermal
+        .max_conductivity_and_min_capacity(range.0, range.1);
     let harmonic = 2.0 * kw * kt / (kw + kt);
     let g = physics.air_h.max(physics.backing_h) / l0;
     let rate = |k: f64, c: f64| (2.0 * dim * k.max(harmonic) / lambda + g) / c;

@@ -36,6 +36,17 @@ pub enum FswError {
         /// What is wrong and how to fix it.
         hint: String,
     },
+    /// A refused value of an entry of an array of tables (`probe[2].y_mm`), or of a key built
+    /// at run time (`--set tool.rotation_rpm`): as [`FswError::Key`] with an owned key.
+    #[error("{key} = {}: {hint}", short(*value))]
+    Entry {
+        /// The key with the entry's index, e.g. `probe[2].y_mm`.
+        key: String,
+        /// Value given, in the key's units.
+        value: f64,
+        /// What is wrong and how to fix it.
+        hint: String,
+    },
     /// The kernel layer refused an input (lattice, neighbour search).
     #[error(transparent)]
     Kernel(#[from] mps_kernels::KernelError),
@@ -46,6 +57,17 @@ impl FswError {
     pub fn key(key: &'static str, value: f64, hint: impl Into<String>) -> Self {
         Self::Key {
             key,
+            value,
+            hint: hint.into(),
+        }
+    }
+}
+
+impl FswError {
+    /// A refused value of an entry (see [`FswError::Entry`]).
+    pub fn entry(key: impl Into<String>, value: f64, hint: impl Into<String>) -> Self {
+        Self::Entry {
+            key: key.into(),
             value,
             hint: hint.into(),
         }

@@ -6,24 +6,38 @@
 //! [`output`] writes VTU/PVD particle files and PNG charts, each atomically.
 //! SI units throughout (m, s, rad); constructors taking the paper's units say so in their names.
 //!
-//! [`simulation`] couples them with `mps-solvers` and `materials` into the FSW step.
+//! [`simulation`] couples them with `mps-solvers` and `materials` into the FSW step; scene
+//! files choose the [`material`]s, the [`process`] phases (plunge, dwell, weld), the
+//! [`contact`] condition (sticking or slip) and thermocouple [`probes`]; [`run`] drives a run,
+//! [`sweep`] a parameter sweep of runs.
 #![warn(missing_docs)]
 
 pub mod checkpoint;
 pub mod config;
+pub mod contact;
 pub mod error;
 pub mod hint;
 pub mod limits;
+pub mod material;
 pub mod motion;
+mod observers;
 pub mod output;
+pub mod probes;
+pub mod process;
 pub mod run;
 pub mod rundir;
 pub mod scene;
 pub mod simulation;
+pub mod sweep;
 pub mod tool;
+pub mod tracers;
 
 pub use checkpoint::{Checkpoint, CheckpointError};
 pub use config::{AnyProbe, SceneConfig, SceneError, SceneKind, ValidatedScene};
+pub use contact::ContactModel;
+pub use material::{SceneMaterials, ThermalLaw};
+pub use probes::ProbeSpec;
+pub use process::{Phase, ProcessSchedule};
 pub use error::FswError;
 pub use limits::{check_resources, ResourceEstimate};
 pub use motion::{ThreadDirection, ToolMotion};
@@ -35,7 +49,7 @@ pub use scene::{
     build_plan_view, build_scene, joint_side, JointSide, ParticleRole, PlateSpec, Scene,
 };
 pub use simulation::{
-    Disc, EnergyTotals, FswMaterials, FswPhysics, FswPressureSource, FswSimulation,
+    Disc, EnergyTotals, FswMaterials, FswPhysics, FswPressureSource, FswSimulation, HeatSplit,
     FswStageSeconds, FswStepReport, NonFiniteValue, RunError, SimulationState, SolverChoice,
     SurfaceDistance, ToolKinematics, ToolLoads,
 };

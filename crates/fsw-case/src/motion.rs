@@ -2,9 +2,12 @@
 //!
 //! World frame: `x` along the welding (joint) line, `y` across it, `z` up; the workpiece top
 //! surface is `z = surface_z`. The tool axis is tilted by `tilt` (rad) about the `y` axis so
-//! that the axis leans back against the travel direction (the usual heel-down tilt).
+//! that the axis leans back against the travel direction (the usual heel-down tilt). The
+//! translation follows a [`ProcessSchedule`] (plunge, dwell, weld); the default schedule welds
+//! from `t = 0`, the paper's case.
 
 use crate::error::{positive, FswError};
+use crate::process::{Phase, ProcessSchedule};
 use nalgebra::{Rotation3, Unit, Vector3};
 
 /// Sense of the thread-induced axial flow on the probe's lateral face.
@@ -32,6 +35,9 @@ pub struct ToolMotion {
     pub thread_pitch: f64,
     /// Thread direction.
     pub thread_direction: ThreadDirection,
+    /// Plunge, dwell and weld phases of the translation ([`ProcessSchedule`]); `start` is the
+    /// position at the end of the plunge.
+    pub schedule: ProcessSchedule,
 }
 
 impl ToolMotion {
@@ -73,6 +79,7 @@ impl ToolMotion {
             start,
             thread_pitch: thread_pitch_mm * 1e-3,
             thread_direction: ThreadDirection::default(),
+            schedule: ProcessSchedule::default(),
         })
     }
 
@@ -96,9 +103,27 @@ impl ToolMotion {
         tilt * spin
     }
 
-    /// World position of the tool-frame origin at time `t` (m).
+    /// World position of the tool-frame origin at time `t` (m): `start` plus the schedule's
+    /// offset ([`ProcessSchedule::offset`]; `start + v t e_x` when welding from `t = 0`).
     pub fn origin(&self, t: f64) -> Vector3<f64> {
-        self.start + Vector3::x() * (self.traverse_speed * t)
+        self.start + self.schedule.offset(t, self.traverse_speed)
+    }
+
+    /// Translation velocity of the tool at time `t` (m/s) ([`ProcessSchedule::velocity`]).
+    pub fn translation_velocity(&self, t: f64) -> Vector3<f64> {
+        self.schedule.velocity(t, self.traverse_speed)
+    }
+
+    /// Rotation velocity `omega a x (x - o(t))` (m/s) of the tool point at world position `x`
+    /// at time `t`: the tangential part of the rigid velocity on an axisymmetric tool.
+    pub fn rotation_velocity(&self, x: &Vector3<f64>, t: f64) -> Vector3<f64> {
+        let w = self.axis().into_inner() * self.omega();
+        w.cross(&(x - self.origin(t)))
+    }
+
+    /// Process phase at time `t` (s).
+    pub fn phase(&self, t: f64) -> Phase {
+        self.schedule.phase(t)
     }
 
     /// World position at time `t` of the material point with tool-frame position `p` (m).
@@ -112,10 +137,10 @@ impl ToolMotion {
     }
 
     /// Rigid-body velocity (m/s) of the tool point at world position `x` at time `t`:
-    /// `v = v_traverse e_x + omega a x (x - o(t))`, `a` the unit axis.
+    /// `v = v_T(t) + omega a x (x - o(t))`, `a` the unit axis, `v_T` the translation velocity
+    /// (`v_traverse e_x` in the weld, `-v_p e_z` in the plunge, 0 in the dwell).
     pub fn rigid_velocity(&self, x: &Vector3<f64>, t: f64) -> Vector3<f64> {
-        let w = self.axis().into_inner() * self.omega();
-        Vector3::x() * self.traverse_speed + w.cross(&(x - self.origin(t)))
+        self.translation_velocity(t) + self.rotation_velocity(x, t)
     }
 
     /// Thread velocity (m/s) added on the probe's lateral face: `u = pitch n_s` along the axis,

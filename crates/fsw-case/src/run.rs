@@ -9,6 +9,8 @@
 //! | `frame_NNNNNN.vtu`, `particles.pvd` | particles every `time.output_every` steps: velocity, pressure, temperature, viscosity, strain rate, kind, joint side |
 //! | `series.csv`, `series.png` | one row per output step (columns in [`SERIES_COLUMNS`]) and its plot |
 //! | `temperature.png`, `speed.png` | the last state on the vertical section through the tool axis along the weld (3-D) or the plane (plan view): temperature, and speed with velocity arrows |
+//! | `probes.csv`, `probes.png` | the `[[probe]]` thermocouples every `time.probe_every` steps and their plot ([`crate::probes`]) |
+//! | `tracer_section_NNNNNN.png`, `tracer_plan_NNNNNN.png`, `tracer_paths.png` | joint-side colours on the vertical section and on the plan section at mid-probe depth every output step, the seeded particles' paths at the end ([`crate::tracers`]) |
 //! | `summary.txt` | the [`RunSummary`]: finished, interrupted (resume it), or the failure |
 //! | `scene.toml` | the scene the run read (what [`resume_run`] continues) |
 //! | `checkpoint.bin` | the complete state ([`Checkpoint`]) every [`RunOptions::checkpoint_every`] steps, on interruption and before a failed step; removed when the run finishes |
@@ -35,9 +37,11 @@ use crate::output::{
     render_section, write_atomic, OutputError, ParticleFrame, PvdIndex, SectionImage, SectionPlane,
     TimeSeries,
 };
+use crate::observers::Observers;
+use crate::process::Phase;
 use crate::rundir::{self, FAILURE_FRAME, SCENE_FILE, SUMMARY_FILE};
 use crate::scene::{build_plan_view, build_scene, ParticleRole};
-use crate::simulation::{lift, Disc, FswMaterials, FswSimulation, RunError, SimulationState};
+use crate::simulation::{lift, Disc, FswSimulation, HeatSplit, RunError, SimulationState};
 use crate::tool::{Tool, ToolShape};
 use nalgebra::Vector3;
 use std::path::{Path, PathBuf};
@@ -45,8 +49,12 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
-/// Columns of `series.csv` (SI units; 2-D figures are per metre of depth).
-pub const SERIES_COLUMNS: [&str; 18] = [
+/// Columns of `series.csv` (SI units; 2-D figures are per metre of depth). `phase` is the
+/// process phase ([`Phase::code`]: 0 plunge, 1 dwell, 2 weld); `shoulder_depth_m` the depth of
+/// the shoulder face's centre below the plate's top (negative above it); the heat shares are
+/// those of [`HeatSplit`] (fractions of `heat_generated_J`); the last two the asymmetry shares
+/// `f_RA`, `f_AR` of [`crate::tracers`]. `step_seconds` (wall-clock) stays the last column.
+pub const SERIES_COLUMNS: [&str; 28] = [
     "time_s",
     "peak_temperature_K",
     "mean_temperature_under_shoulder_K",
@@ -64,8 +72,26 @@ pub const SERIES_COLUMNS: [&str; 18] = [
     "heat_to_air_W",
     "pressure_iterations",
     "viscous_iterations",
+    "phase",
+    "shoulder_depth_m",
+    "friction_heat_W",
+    "heat_generated_J",
+    "heat_share_workpiece",
+    "heat_share_tool",
+    "heat_share_backing",
+    "heat_share_air",
+    "retreating_share_on_advancing_side",
+    "advancing_share_on_retreating_side",
     "step_seconds",
 ];
+
+/// Files of a run directory besides the frames, the series and the pictures of the last
+/// state: the thermocouple series and plot, the tracer-path picture.
+pub const PROBES_FILE: &str = "probes.csv";
+/// The thermocouple plot.
+pub const PROBES_PLOT: &str = "probes.png";
+/// The tracer-path picture (written at the end).
+pub const TRACER_PATHS: &str = "tracer_paths.png";
 
 /// Wall-clock seconds between checkpoints when [`RunOptions::checkpoint_every`] is not given.
 pub const DEFAULT_CHECKPOINT_SECONDS: f64 = 300.0;
@@ -141,6 +167,22 @@ pub struct RunSummary {
     pub max_speed: f64,
     /// Mean viscous and pressure solver iterations per step.
     pub mean_iterations: (f64, f64),
+    /// The materials ([`SceneMaterials::describe`](crate::SceneMaterials::describe)).
+    pub materials: String,
+    /// The workpiece's name (`"A1100"`, `"AA6061"`, ...).
+    pub material: String,
+    /// The contact condition ([`ContactModel::describe`](crate::ContactModel::describe)).
+    pub contact: String,
+    /// The process phases, e.g. `"plunge to 0.02 s, dwell to 0.05 s, weld"`.
+    pub process: String,
+    /// Mean friction heat of the slipping contact over the second half (W; W/m in 2-D).
+    pub mean_friction_heat: f64,
+    /// Where the generated heat has gone ([`HeatSplit`]).
+    pub heat_split: HeatSplit,
+    /// The asymmetry shares `(f_RA, f_AR)` at the end ([`crate::tracers`]).
+    pub asymmetry: (f64, f64),
+    /// Highest reading of every thermocouple probe (K).
+    pub probe_peaks: Vec<(String, f64)>,
     /// Run directory.
     pub out_dir: PathBuf,
 }
@@ -165,6 +207,9 @@ impl std::fmt::Display for RunSummary {
             )?,
         }
         writeln!(f, "model                 {:?}", self.kind)?;
+        writeln!(f, "material              {}", self.materials)?;
+        writeln!(f, "contact               {}", self.contact)?;
+        writeln!(f, "process               {}", self.process)?;
         writeln!(
             f,
             "particles             {} ({} workpiece, {} tool)",
@@ -195,6 +240,41 @@ impl std::fmt::Display for RunSummary {
             unit("W", "W/m"),
             self.mean_dissipation
         )?;
+        if self.mean_friction_heat != 0.0 {
+            writeln!(
+                f,
+                "mean friction heat    {:.1} {} (second half of the run)",
+                self.mean_friction_heat,
+                unit("W", "W/m")
+            )?;
+        }
+        let h = &self.heat_split;
+        let sh = h.shares();
+        writeln!(
+            f,
+            "heat split            {:.4e} {} generated: workpiece {:.1} %, tool {:.1} %, backing plate {:.1} %, air {:.1} % (sum {:.2} %)",
+            h.generated,
+            unit("J", "J/m"),
+            100.0 * sh[0],
+            100.0 * sh[1],
+            100.0 * sh[2],
+            100.0 * sh[3],
+            100.0 * sh.iter().sum::<f64>()
+        )?;
+        writeln!(
+            f,
+            "asymmetry             behind the tool: {:.1} % of the advancing side's material came from the retreating side, {:.1} % of the retreating side's from the advancing side",
+            100.0 * self.asymmetry.0,
+            100.0 * self.asymmetry.1
+        )?;
+        if !self.probe_peaks.is_empty() {
+            let list: Vec<String> = self
+                .probe_peaks
+                .iter()
+                .map(|(n, t)| format!("{n} {t:.1}"))
+                .collect();
+            writeln!(f, "probe peaks (K)       {}", list.join(", "))?;
+        }
         writeln!(f, "max workpiece speed   {:.4} m/s", self.max_speed)?;
         writeln!(
             f,
@@ -356,7 +436,7 @@ fn start(
 }
 
 /// The 3-D coupled simulation of a volume scene, at `t = 0` (particles at rest, ambient
-/// temperature), with the paper's materials.
+/// temperature), with the scene's materials and contact condition.
 ///
 /// # Errors
 /// [`RunError::Setup`] when the scene cannot be built, [`RunError::Step`] / [`RunError::Heat`]
@@ -368,19 +448,35 @@ pub fn volume_simulation(scene: &ValidatedScene) -> Result<FswSimulation<3>, Run
         shoulder: scene.tool.shoulder,
         probe: scene.tool.probe,
     });
-    FswSimulation::<3>::new(
+    let sim = FswSimulation::<3>::new(
         particles,
         scene.motion,
         tool,
         scene.plate.spacing,
         scene.dt,
-        FswMaterials::paper(scene.physics.ambient),
+        scene.materials.fsw_materials(scene.physics.ambient),
         scene.physics,
-    )
+    )?;
+    Ok(configure(sim, scene))
+}
+
+/// Applies the scene's temperature-dependent thermal properties and contact condition.
+fn configure<const D: usize>(
+    mut sim: FswSimulation<D>,
+    scene: &ValidatedScene,
+) -> FswSimulation<D> {
+    let m = &scene.materials;
+    if m.is_temperature_dependent() {
+        sim.set_thermal_laws(m.workpiece_thermal.clone(), m.tool_thermal.clone());
+    }
+    if !scene.contact.is_sticking() {
+        sim.set_contact_model(scene.contact);
+    }
+    sim
 }
 
 /// The 2-D coupled simulation of a plan-view scene (the slice through the probe: no tilt, no
-/// thread), at `t = 0`, with the paper's materials.
+/// thread), at `t = 0`, with the scene's materials and contact condition.
 ///
 /// # Errors
 /// As [`volume_simulation`].
@@ -391,15 +487,16 @@ pub fn plan_view_simulation(scene: &ValidatedScene) -> Result<FswSimulation<2>, 
     motion.start.z = 0.0;
     let radius = scene.tool.probe.radius_at(0.0);
     let particles = build_plan_view(&scene.plate, radius, &motion, radius)?;
-    FswSimulation::<2>::new(
+    let sim = FswSimulation::<2>::new(
         particles,
         motion,
         Box::new(Disc { radius }),
         scene.plate.spacing,
         scene.dt,
-        FswMaterials::paper(scene.physics.ambient),
+        scene.materials.fsw_materials(scene.physics.ambient),
         scene.physics,
-    )
+    )?;
+    Ok(configure(sim, scene))
 }
 
 /// Integer labels of the frames: particle kind (0 workpiece, 1 edge, 2 tool), joint side.
@@ -417,8 +514,10 @@ struct Driver<'a, const D: usize> {
     labels: Labels,
     series: TimeSeries,
     pvd: PvdIndex,
-    /// Counters and sums (its rows and frames live in `series` and `pvd`).
+    /// Counters and sums (its rows and frames live in `series` and `pvd`, the probe and
+    /// tracer rows in `observers`).
     tally: DriverState,
+    observers: Observers,
     hash: u64,
     resumed_from: u64,
     /// The step being taken (for the failure summary).
@@ -447,6 +546,7 @@ impl<'a, const D: usize> Driver<'a, D> {
                 .collect(),
             side: sim.sides().iter().map(|s| *s as i32).collect(),
         };
+        let mut observers = Observers::new(&sim, scene, out_dir);
         let mut series = TimeSeries::new(out_dir.join("series.csv"), &SERIES_COLUMNS);
         let mut pvd = PvdIndex::new(out_dir.join("particles.pvd"));
         let hash = scene.hash();
@@ -463,11 +563,19 @@ impl<'a, const D: usize> Driver<'a, D> {
             let mut driver = c.driver;
             series.set_rows(std::mem::take(&mut driver.series_rows))?;
             pvd.set_entries(std::mem::take(&mut driver.frames));
+            observers.restore(
+                std::mem::take(&mut driver.probe_rows),
+                std::mem::take(&mut driver.tracer_rows),
+            )?;
             series.write()?;
             pvd.write()?;
+            observers.write_probes()?;
             tally = driver;
         } else {
             rundir::clean_temporaries(out_dir)?;
+            observers.sample(&sim)?;
+            observers.step_pictures(&sim, scene, out_dir)?;
+            observers.write_probes()?;
             write_frame(&sim, &labels, out_dir, &mut pvd)?;
         }
         let resumed_from = sim.steps();
@@ -480,6 +588,7 @@ impl<'a, const D: usize> Driver<'a, D> {
             series,
             pvd,
             tally,
+            observers,
             hash,
             resumed_from,
             current: resumed_from,
@@ -542,15 +651,27 @@ impl<'a, const D: usize> Driver<'a, D> {
                 t.half_sums[0] += r.loads.torque;
                 t.half_sums[1] += omega * r.loads.torque;
                 t.half_sums[2] += r.dissipation;
+                t.half_sums[3] += self.sim.friction_heat();
                 t.half_count += 1;
             }
             t.last_peak = r.peak_temperature;
             t.last_max_speed = r.mps.max_speed;
+            if s % scene.probe_every as u64 == 0 || s == total {
+                self.observers.sample(&self.sim)?;
+            }
             if s % scene.output_every as u64 == 0 || s == total {
                 let sim = &self.sim;
                 let mean_under = sim
                     .mean_temperature_near_tool(shoulder, depth)
                     .unwrap_or(f64::NAN);
+                let split = sim.heat_split();
+                let shares = split.shares();
+                let asym = crate::tracers::asymmetry(sim, self.observers.zone());
+                let shoulder_depth = if D == 3 {
+                    scene.plate.thickness - sim.motion().origin(sim.time()).z
+                } else {
+                    0.0
+                };
                 let row = [
                     sim.time(),
                     r.peak_temperature,
@@ -569,11 +690,24 @@ impl<'a, const D: usize> Driver<'a, D> {
                     r.heat_to_air,
                     r.mps.pressure.iterations as f64,
                     visc_it as f64,
+                    sim.motion().phase(sim.time()).code(),
+                    shoulder_depth,
+                    sim.friction_heat(),
+                    split.generated,
+                    shares[0],
+                    shares[1],
+                    shares[2],
+                    shares[3],
+                    asym.0,
+                    asym.1,
                     r.mps.seconds + r.heat.map_or(0.0, |h| h.seconds),
                 ];
-                // The frame first, then its row, then its index entry.
+                // The frame and its pictures first, then its row, then its index entry.
                 let name = format!("frame_{:06}.vtu", sim.steps());
                 write_vtu(sim, &self.labels, &self.out_dir.join(&name))?;
+                self.observers
+                    .step_pictures(sim, scene, self.out_dir)?;
+                self.observers.write_probes()?;
                 self.series.push(&row)?;
                 self.pvd.push(sim.time(), &name)?;
             }
@@ -614,6 +748,8 @@ impl<'a, const D: usize> Driver<'a, D> {
             driver: DriverState {
                 series_rows: self.series.rows().to_vec(),
                 frames: self.pvd.entries().to_vec(),
+                probe_rows: self.observers.probe_rows().to_vec(),
+                tracer_rows: self.observers.tracer_rows().to_vec(),
                 ..self.tally.clone()
             },
         };
@@ -657,8 +793,10 @@ impl<'a, const D: usize> Driver<'a, D> {
         let out_dir = self.out_dir;
         write_pictures(&self.sim, self.scene, out_dir)?;
         if !self.series.is_empty() {
-            write_series_plot(&self.series, out_dir, self.scene.kind)?;
+            write_series_plot(&self.series, out_dir, self.scene)?;
         }
+        self.observers.write_probes()?;
+        self.observers.finish(&self.sim, self.scene, out_dir)?;
         let t = &self.tally;
         let steps = self.sim.steps();
         let half = |k: usize| t.half_sums[k] / t.half_count as f64;
@@ -693,6 +831,14 @@ impl<'a, const D: usize> Driver<'a, D> {
                 t.iterations.0 as f64 / steps.max(1) as f64,
                 t.iterations.1 as f64 / steps.max(1) as f64,
             ),
+            materials: self.scene.materials.describe(),
+            material: self.scene.materials.workpiece_name.clone(),
+            contact: self.scene.contact.describe(),
+            process: describe_process(self.scene),
+            mean_friction_heat: half(3),
+            heat_split: self.sim.heat_split(),
+            asymmetry: crate::tracers::asymmetry(&self.sim, self.observers.zone()),
+            probe_peaks: self.observers.probe_peaks(),
             out_dir: out_dir.to_path_buf(),
         };
         let path = out_dir.join(SUMMARY_FILE);
@@ -768,11 +914,7 @@ fn write_pictures<const D: usize>(
             spacing: l0,
         }
     } else {
-        SectionPlane {
-            y0: sim.motion().origin(sim.time()).y,
-            half_width: 0.5 * l0,
-            spacing: l0,
-        }
+        SectionPlane::lattice_layer(sim.motion().origin(sim.time()).y, l0)
     };
     let labels = if plan {
         ["x along the weld (mm)", "y across the joint (mm)"]
@@ -785,7 +927,11 @@ fn write_pictures<const D: usize>(
         "section through the tool axis"
     };
     let name = scene.tool.probe.name();
-    let title_t = format!("temperature, {name}, t = {:.3} s ({view})", sim.time());
+    let phase = sim.motion().phase(sim.time()).name();
+    let title_t = format!(
+        "temperature, {name}, t = {:.3} s, {phase} ({view})",
+        sim.time()
+    );
     render_section(
         &out_dir.join("temperature.png"),
         &SectionImage {
@@ -798,11 +944,12 @@ fn write_pictures<const D: usize>(
             arrow_every: 1,
             include: None,
             axis_labels: labels,
+            colours: Default::default(),
         },
         &plane,
     )?;
     let title_u = format!(
-        "speed and velocity, {name}, t = {:.3} s ({view})",
+        "speed and velocity, {name}, t = {:.3} s, {phase} ({view})",
         sim.time()
     );
     render_section(
@@ -817,17 +964,47 @@ fn write_pictures<const D: usize>(
             arrow_every: if plan { 7 } else { 2 },
             include: None,
             axis_labels: labels,
+            colours: Default::default(),
         },
         &plane,
     )
 }
 
-/// `series.png`: temperatures, torque, power balance and solver iterations over time.
+/// The process phases in words, e.g. `"plunge 3 mm at 600 mm/min to t = 0.3 s, dwell to
+/// t = 0.35 s, then weld"`.
+pub fn describe_process(scene: &ValidatedScene) -> String {
+    let s = scene.motion.schedule;
+    if !s.has_plunge() && s.dwell == 0.0 {
+        return "weld from t = 0 (the paper's weld phase)".into();
+    }
+    let mut parts = Vec::new();
+    if s.has_plunge() {
+        parts.push(format!(
+            "plunge {:.3} mm at {:.1} mm/min to t = {:.4} s",
+            s.plunge_height * 1e3,
+            s.plunge_speed * 6e4,
+            s.plunge_end()
+        ));
+    }
+    if s.dwell > 0.0 {
+        parts.push(format!("dwell to t = {:.4} s", s.weld_start()));
+    }
+    parts.push(if scene.end > s.weld_start() {
+        "then weld".into()
+    } else {
+        format!("(the run ends at t = {} s, before the weld)", scene.end)
+    });
+    parts.join(", ")
+}
+
+/// `series.png`: temperatures, torque, power balance, heat split, the process phase (the
+/// shoulder's depth) and solver iterations over time.
 fn write_series_plot(
     series: &TimeSeries,
     out_dir: &Path,
-    kind: SceneKind,
+    scene: &ValidatedScene,
 ) -> Result<(), OutputError> {
+    let kind = scene.kind;
     let t = series.column("time_s").unwrap_or_default();
     let line = |col: &str, label: &str| Series {
         label: label.to_string(),
@@ -868,7 +1045,34 @@ fn write_series_plot(
                 line("plastic_heat_W", "plastic heat"),
                 line("heat_into_tool_W", "conducted into the tool"),
                 line("tool_contact_heat_W", "contact heat in the tool"),
+                line("friction_heat_W", "friction heat (slip)"),
             ],
+        },
+        Panel {
+            title: "share of the generated heat".into(),
+            series: vec![
+                line("heat_share_workpiece", "workpiece"),
+                line("heat_share_tool", "tool"),
+                line("heat_share_backing", "backing plate"),
+                line("heat_share_air", "air"),
+            ],
+        },
+        Panel {
+            title: process_title(scene),
+            series: vec![Series {
+                label: "shoulder depth below the top (mm)".into(),
+                points: t
+                    .iter()
+                    .copied()
+                    .zip(
+                        series
+                            .column("shoulder_depth_m")
+                            .unwrap_or_default()
+                            .into_iter()
+                            .map(|d| d * 1e3),
+                    )
+                    .collect(),
+            }],
         },
         Panel {
             title: "solver iterations per step".into(),
@@ -885,4 +1089,18 @@ fn write_series_plot(
         "see panel title",
         Axes::Linear,
     )
+}
+
+/// The title of the series plot's process panel: the phases and their boundaries.
+fn process_title(scene: &ValidatedScene) -> String {
+    let s = scene.motion.schedule;
+    let mut t = "process: ".to_string();
+    if s.has_plunge() {
+        t.push_str(&format!("{} to {:.3} s, ", Phase::Plunge.name(), s.plunge_end()));
+    }
+    if s.dwell > 0.0 {
+        t.push_str(&format!("{} to {:.3} s, ", Phase::Dwell.name(), s.weld_start()));
+    }
+    t.push_str(Phase::Weld.name());
+    t
 }

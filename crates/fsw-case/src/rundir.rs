@@ -13,22 +13,44 @@ pub const SUMMARY_FILE: &str = "summary.txt";
 /// The state before a failed step, as a VTU frame for inspection.
 pub const FAILURE_FRAME: &str = "before_failure.vtu";
 
-/// Files a run writes besides its frames.
-const RUN_FILES: [&str; 9] = [
+/// Files a run writes besides its frames and its pictures of every output step.
+const RUN_FILES: [&str; 12] = [
     "particles.pvd",
     "series.csv",
     "series.png",
     "temperature.png",
     "speed.png",
+    crate::run::PROBES_FILE,
+    crate::run::PROBES_PLOT,
+    crate::run::TRACER_PATHS,
     SUMMARY_FILE,
     crate::checkpoint::CHECKPOINT_FILE,
     SCENE_FILE,
     FAILURE_FRAME,
 ];
 
+/// Prefixes of the pictures written at every output step (`tracer_plan_NNNNNN.png`).
+const STEP_PICTURES: [&str; 2] = ["tracer_section_", "tracer_plan_"];
+
 /// The step of a frame file name `frame_NNNNNN.vtu`, or `None` for any other name.
 pub fn frame_step(name: &str) -> Option<u64> {
     let digits = name.strip_prefix("frame_")?.strip_suffix(".vtu")?;
+    if digits.is_empty() || !digits.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    digits.parse().ok()
+}
+
+/// The step of a file written at an output step: a frame `frame_NNNNNN.vtu` or a picture
+/// `tracer_section_NNNNNN.png` / `tracer_plan_NNNNNN.png`; `None` for any other name.
+pub fn output_step(name: &str) -> Option<u64> {
+    if let Some(s) = frame_step(name) {
+        return Some(s);
+    }
+    let digits = STEP_PICTURES
+        .iter()
+        .find_map(|p| name.strip_prefix(p))?
+        .strip_suffix(".png")?;
     if digits.is_empty() || !digits.bytes().all(|b| b.is_ascii_digit()) {
         return None;
     }
@@ -44,7 +66,7 @@ pub fn is_temporary(name: &str) -> bool {
 /// Whether `name` is a file a run writes (frames, index, series, pictures, summary,
 /// checkpoint, scene copy) or a temporary of one.
 pub fn is_run_file(name: &str) -> bool {
-    frame_step(name).is_some() || RUN_FILES.contains(&name) || is_temporary(name)
+    output_step(name).is_some() || RUN_FILES.contains(&name) || is_temporary(name)
 }
 
 fn dir_error(dir: &Path, reason: impl Into<String>) -> RunError {
@@ -100,7 +122,7 @@ pub fn check_new(dir: &Path, overwrite: bool) -> Result<(), RunError> {
         let frames = found.iter().filter(|n| frame_step(n).is_some()).count();
         let others: Vec<&str> = found
             .iter()
-            .filter(|n| frame_step(n).is_none())
+            .filter(|n| output_step(n).is_none())
             .map(String::as_str)
             .collect();
         return Err(dir_error(
@@ -140,13 +162,13 @@ pub fn clean_temporaries(dir: &Path) -> Result<usize, RunError> {
     Ok(stale.len())
 }
 
-/// Removes the frames of steps after `step` (written after the checkpoint a run resumes
-/// from; the resumed run writes them again, bitwise the same) and files that describe an
-/// ended session (summary, failure frame).
+/// Removes the frames and step pictures of steps after `step` (written after the checkpoint a
+/// run resumes from; the resumed run writes them again, bitwise the same) and files that
+/// describe an ended session (summary, failure frame).
 pub fn prepare_resume(dir: &Path, step: u64) -> Result<(), RunError> {
     clean_temporaries(dir)?;
     for name in run_files(dir)? {
-        let stale = frame_step(&name).is_some_and(|s| s > step)
+        let stale = output_step(&name).is_some_and(|s| s > step)
             || name == SUMMARY_FILE
             || name == FAILURE_FRAME;
         if stale {
@@ -169,6 +191,10 @@ mod tests {
         assert_eq!(frame_step("frame_12a.vtu"), None);
         assert!(is_temporary(".frame_000010.tmp.vtu"));
         assert!(is_run_file("series.csv") && !is_run_file("notes.txt"));
+        assert_eq!(output_step("tracer_plan_000300.png"), Some(300));
+        assert_eq!(output_step("tracer_section_12.png"), Some(12));
+        assert_eq!(output_step("tracer_plan_.png"), None);
+        assert!(is_run_file("probes.csv") && is_run_file("tracer_paths.png"));
     }
 
     #[test]

@@ -111,7 +111,9 @@ pub fn build_scene<P: ToolShape>(
         count(plate.thickness),
     );
     let shoulder_top = support.max(l0) + l0;
-    let nz_top = count(plate.thickness + shoulder_top);
+    // A plunge starts the tool above the plate: build its lattice that much higher.
+    let raised = (motion.origin(0.0).z - plate.thickness).max(0.0);
+    let nz_top = count(plate.thickness + raised + shoulder_top);
     let layers = plate.edge_layers as i64;
     let joint_y = 0.5 * plate.width;
     let mut scene = Scene::default();

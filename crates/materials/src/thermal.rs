@@ -175,6 +175,15 @@ impl PropertyTable {
         })
     }
 
+    /// Unchecked constructor for preset tables (nodes increasing, values positive; checked
+    /// by the presets' test through [`PropertyTable::new`]).
+    pub(crate) fn new_unchecked(temperatures: &[f64], values: &[f64]) -> Self {
+        Self {
+            temperatures: temperatures.to_vec(),
+            values: values.to_vec(),
+        }
+    }
+
     /// The temperature nodes, K.
     pub fn temperatures(&self) -> &[f64] {
         &self.temperatures

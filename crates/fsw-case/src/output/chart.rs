@@ -76,8 +76,12 @@ pub fn loglog_panels(
     line_panels(path, panels, x_label, y_label, Axes::LogLog)
 }
 
-/// Draws panels side by side as line charts with markers into the PNG `path` (written
-/// atomically), on `axes` scales. `x_label` and `y_label` name the axes.
+/// Most panels side by side in one row of a chart; more wrap into further rows.
+pub const PANELS_PER_ROW: usize = 3;
+
+/// Draws panels as line charts with markers into the PNG `path` (written atomically), at most
+/// [`PANELS_PER_ROW`] side by side per row, on `axes` scales. `x_label` and `y_label` name
+/// the axes.
 pub fn line_panels(
     path: &Path,
     panels: &[Panel],
@@ -87,14 +91,16 @@ pub fn line_panels(
 ) -> Result<(), OutputError> {
     register_bundled_font();
     let tmp = temporary_sibling(path);
-    let width = 520 * panels.len().max(1) as u32;
+    let cols = panels.len().clamp(1, PANELS_PER_ROW);
+    let rows = panels.len().max(1).div_ceil(cols);
+    let width = 520 * cols as u32;
     let keep = |&(x, y): &(f64, f64)| {
         x.is_finite() && y.is_finite() && (axes == Axes::Linear || (x > 0.0 && y > 0.0))
     };
     let drawn = (|| -> Result<(), OutputError> {
-        let root = BitMapBackend::new(&tmp, (width, 480)).into_drawing_area();
+        let root = BitMapBackend::new(&tmp, (width, 480 * rows as u32)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_err(path))?;
-        let areas = root.split_evenly((1, panels.len().max(1)));
+        let areas = root.split_evenly((rows, cols));
         for (panel, area) in panels.iter().zip(areas.iter()) {
             let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
             for &(x, y) in panel

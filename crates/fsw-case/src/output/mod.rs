@@ -6,10 +6,11 @@ pub mod atomic;
 pub mod chart;
 pub mod section;
 pub mod series;
+pub mod tracer;
 pub mod vtu;
 
 pub use atomic::{temporary_sibling, write_atomic};
-pub use section::{render_section, SectionImage, SectionPlane};
+pub use section::{render_section, ColourMap, SectionImage, SectionPlane};
 pub use series::TimeSeries;
 pub use vtu::{read_frame, FrameData, ParticleFrame, PvdIndex};
 

@@ -22,6 +22,36 @@ pub struct SectionPlane {
     pub spacing: f64,
 }
 
+/// How a section picture colours its values.
+#[derive(Debug, Clone, Copy, Default)]
+pub enum ColourMap<'a> {
+    /// The "inferno" map ([`inferno`]) over the range, with a colour bar.
+    #[default]
+    Inferno,
+    /// Categories: value `k` (rounded) is drawn in colour `k` of the list, with a legend of the
+    /// names in place of the colour bar (e.g. the joint sides of the tracer pictures); values
+    /// outside the list or NaN are drawn grey.
+    Categories(&'a [(RGBColor, &'a str)]),
+}
+
+/// Colour of a value outside a [`ColourMap::Categories`] list.
+const NO_CATEGORY: RGBColor = RGBColor(160, 160, 160);
+
+impl SectionPlane {
+    /// The slab of the lattice layer nearest to `y` (m) on the cell-centred lattice of spacing
+    /// `l0` (layers at `(j + 1/2) l0`): centred on that layer, `0.45 l0` either side, so that
+    /// exactly one layer of the undisturbed lattice is drawn even where `y` falls half-way
+    /// between two layers (the joint line of a plate an even number of spacings wide).
+    pub fn lattice_layer(y: f64, l0: f64) -> Self {
+        let j = (y / l0 - 0.5).round();
+        Self {
+            y0: (j + 0.5) * l0,
+            half_width: 0.45 * l0,
+            spacing: l0,
+        }
+    }
+}
+
 /// What to draw in a section picture.
 #[derive(Debug, Clone, Copy)]
 pub struct SectionImage<'a> {
@@ -44,6 +74,8 @@ pub struct SectionImage<'a> {
     /// Labels of the horizontal (`x`) and vertical (`z`) axes, with units (mm), e.g.
     /// `["x along the weld (mm)", "z (mm)"]`; a plan view passes `y` as `z`.
     pub axis_labels: [&'a str; 2],
+    /// Colour map (default inferno).
+    pub colours: ColourMap<'a>,
 }
 
 /// The "inferno" colour map at `t` in `[0, 1]` (piecewise linear through 6 stops).
@@ -117,6 +149,17 @@ pub fn render_section(
             .fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)))
     });
     let span = if hi > lo { hi - lo } else { 1.0 };
+    let colour = |v: f64| match img.colours {
+        ColourMap::Inferno => inferno((v - lo) / span),
+        ColourMap::Categories(c) => {
+            let k = v.round();
+            if k.is_finite() && k >= 0.0 && (k as usize) < c.len() {
+                c[k as usize].0
+            } else {
+                NO_CATEGORY
+            }
+        }
+    };
     register_bundled_font();
     let width = 1000u32;
     let plot_h = ((width as f64 - 220.0) * (z1 - z0) / (x1 - x0)).clamp(120.0, 900.0) as u32;
@@ -143,7 +186,7 @@ pub fn render_section(
         chart
             .draw_series(slab.iter().map(|&i| {
                 let p = img.positions[i];
-                let c = inferno((img.values[i] - lo) / span);
+                let c = colour(img.values[i]);
                 Rectangle::new(
                     [
                         ((p.x - h) * 1e3, (p.z - h) * 1e3),
@@ -173,6 +216,20 @@ pub fn render_section(
                     }))
                     .map_err(draw_err(path))?;
             }
+        }
+        if let ColourMap::Categories(cats) = img.colours {
+            // Legend: a swatch and a name per category.
+            bar.draw(&Text::new(img.label, (8, 40), ("sans-serif", 13)))
+                .map_err(draw_err(path))?;
+            for (k, (c, name)) in cats.iter().enumerate() {
+                let y = 64 + 24 * k as i32;
+                bar.draw(&Rectangle::new([(8, y), (26, y + 16)], c.filled()))
+                    .map_err(draw_err(path))?;
+                bar.draw(&Text::new(*name, (32, y + 2), ("sans-serif", 13)))
+                    .map_err(draw_err(path))?;
+            }
+            root.present().map_err(draw_err(path))?;
+            return Ok(());
         }
         // Colour bar.
         let mut cb = ChartBuilder::on(&bar)
@@ -249,8 +306,22 @@ mod tests {
             arrow_every: 3,
             include: None,
             axis_labels: ["x (mm)", "z (mm)"],
+            colours: ColourMap::Inferno,
         };
         render_section(&path, &img, &plane).unwrap();
+        let sides: Vec<f64> = pos.iter().map(|p| (p.x > 10.0 * l0) as u8 as f64).collect();
+        let cats = [
+            (RGBColor(200, 40, 40), "advancing"),
+            (RGBColor(40, 80, 200), "retreating"),
+        ];
+        let cat = SectionImage {
+            values: &sides,
+            range: Some((0.0, 1.0)),
+            velocities: None,
+            colours: ColourMap::Categories(&cats),
+            ..img
+        };
+        render_section(&dir.join("c.png"), &cat, &plane).unwrap();
         let bytes = std::fs::read(&path).unwrap();
         assert_eq!(&bytes[1..4], b"PNG");
         let far = SectionPlane { y0: 1.0, ..plane };

@@ -25,6 +25,12 @@ impl TimeSeries {
     }
     /// Appends a row (one value per column) and rewrites the file.
     pub fn push(&mut self, row: &[f64]) -> Result<(), OutputError> {
+        self.append(row)?;
+        self.write()
+    }
+    /// Appends a row (one value per column) without writing the file (the caller writes it
+    /// with [`write`](Self::write), e.g. at output steps, for series sampled more often).
+    pub fn append(&mut self, row: &[f64]) -> Result<(), OutputError> {
         if row.len() != self.columns.len() {
             return Err(OutputError::LengthMismatch {
                 field: "time-series row".into(),
@@ -33,7 +39,7 @@ impl TimeSeries {
             });
         }
         self.rows.push(row.to_vec());
-        self.write()
+        Ok(())
     }
     /// Writes the file (atomically) with the rows so far.
     pub fn write(&self) -> Result<(), OutputError> {

@@ -44,10 +44,15 @@ enum Mover {
 ///
 /// In 2-D (the plan view) points are embedded in the plane `z = 0`; the motion must then have
 /// no tilt (the axis is `z`) and its start must lie in the plane.
+///
+/// With a contact state `delta_i` ([`set_contact_state`](Self::set_contact_state), see
+/// [`crate::contact`]) the prescribed velocity is `v_T(t) + delta_i (omega a x (x - o(t)) +
+/// u_thread)`; without one (the default, sticking) it is the rigid velocity above.
 #[derive(Debug, Clone)]
 pub struct ToolKinematics<const D: usize> {
     motion: ToolMotion,
     movers: Vec<Mover>,
+    delta: Vec<f64>,
 }
 
 impl<const D: usize> ToolKinematics<D> {
@@ -61,7 +66,23 @@ impl<const D: usize> ToolKinematics<D> {
                 _ => Mover::Still,
             })
             .collect();
-        Self { motion, movers }
+        Self {
+            motion,
+            movers,
+            delta: Vec::new(),
+        }
+    }
+
+    /// Sets the contact state `delta_i` of every particle (one value per particle; only tool
+    /// particles use theirs); an empty slice restores the sticking contact.
+    pub fn set_contact_state(&mut self, delta: &[f64]) {
+        self.delta.clear();
+        self.delta.extend_from_slice(delta);
+    }
+
+    /// The contact state of every particle (empty: sticking).
+    pub fn contact_state(&self) -> &[f64] {
+        &self.delta
     }
 
     /// The tool motion.
@@ -77,6 +98,16 @@ impl<const D: usize> ToolKinematics<D> {
 
 impl<const D: usize> WallMotion<D> for ToolKinematics<D> {
     fn velocity(&self, t: f64, i: usize, x: &SVector<f64, D>) -> SVector<f64, D> {
+        if let (Some(&d), true) = (self.delta.get(i), self.movers[i] != Mover::Still) {
+            let x = lift(x);
+            let m = &self.motion;
+            let v = m.translation_velocity(t) + m.rotation_velocity(&x, t) * d;
+            return project(&if self.movers[i] == Mover::Threaded {
+                v + m.thread_velocity() * d
+            } else {
+                v
+            });
+        }
         match self.movers[i] {
             Mover::Still => SVector::zeros(),
             Mover::Rigid => project(&self.motion.rigid_velocity(&lift(x), t)),
@@ -138,5 +169,16 @@ mod tests {
         let k2 = ToolKinematics::<2>::new(m2, &roles);
         let v = k2.velocity(0.0, 1, &Vector2::new(1.0, 0.0));
         assert!((v - Vector2::new(0.0, 2.0 * std::f64::consts::PI)).norm() < 1e-12);
+        // Contact state: delta = 1 is bitwise the sticking velocity, delta = 0 keeps only the
+        // translation, the edge stays at rest.
+        let mut s = k.clone();
+        s.set_contact_state(&[1.0, 1.0, 1.0]);
+        for i in 0..3 {
+            assert_eq!(s.velocity(0.3, i, &x), k.velocity(0.3, i, &x));
+        }
+        s.set_contact_state(&[0.0, 0.0, 0.0]);
+        assert_eq!(s.velocity(0.3, 1, &x), motion.translation_velocity(0.3));
+        assert_eq!(s.velocity(0.3, 2, &x), motion.translation_velocity(0.3));
+        assert_eq!(s.velocity(0.3, 0, &x), Vector3::zeros());
     }
 }

@@ -44,9 +44,12 @@
 //! Everything is deterministic for any thread count: per-particle values are computed by one
 //! task each and sums run sequentially in particle order.
 
+mod extras;
 pub mod kinematics;
 pub mod state;
 pub mod surface;
+
+pub use extras::HeatSplit;
 
 pub use kinematics::{lift, project, ToolKinematics};
 pub use state::{NonFiniteValue, SimulationState};
@@ -440,6 +443,7 @@ pub struct FswSimulation<const D: usize> {
     physics: FswPhysics,
     l0: f64,
     totals: EnergyTotals,
+    extras: extras::Extras,
 }
 
 impl<const D: usize> std::fmt::Debug for FswSimulation<D> {
@@ -585,6 +589,7 @@ impl<const D: usize> FswSimulation<D> {
             physics,
             l0,
             totals: EnergyTotals::default(),
+            extras: extras::Extras::default(),
         })
     }
 
@@ -759,7 +764,9 @@ impl<const D: usize> FswSimulation<D> {
         let t2 = std::time::Instant::now();
         let loads = self.tool_loads().map_err(step_err)?;
         let t3 = std::time::Instant::now();
+        self.before_heat(mps.dt).map_err(step_err)?;
         let (heat, plastic_heat, heat_into_tool, heat_to_air) = self.heat_step(start, mps.dt)?;
+        self.after_heat(mps.dt);
         let tool_contact_heat = match &self.heat {
             Some(h) => (0..self.is_tool.len())
                 .filter(|&i| self.is_tool[i])
@@ -828,6 +835,7 @@ impl<const D: usize> FswSimulation<D> {
             }
         }
         let plastic: f64 = heat.particles().source.iter().map(|q| q * vol).sum();
+        self.extras.add_friction_sources(heat.particles_mut());
         let list = self
             .step
             .neighbor_list(&self.particles.position)

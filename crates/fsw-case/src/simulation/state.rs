@@ -8,13 +8,14 @@
 //! the energy totals, time and step count, the positions of the last neighbour-list build
 //! (the Verlet list is rebuilt only when a particle has moved more than half its skin since
 //! then, and the order of its rows, fixed at that build, is the order of every floating-point
-//! sum), and the implicit viscosity's warm start (the previous step's predicted velocity, from
-//! which its solve starts).
+//! sum), the implicit viscosity's warm start (the previous step's predicted velocity, from
+//! which its solve starts), the contact state of a slip or Coulomb contact (it evolves from
+//! step to step) and the heat split's totals.
 //! Everything else (roles, joint sides, the tool and edge flags, material fields, solver
 //! buffers, the dissipation shares) is rebuilt from the scene or
 //! recomputed within every step before it is read.
 
-use super::{EnergyTotals, FswSimulation, RunError};
+use super::{EnergyTotals, FswSimulation, HeatSplit, RunError};
 use crate::error::FswError;
 use mps_solvers::Particles;
 use nalgebra::{SMatrix, SVector};
@@ -44,6 +45,10 @@ pub struct SimulationState<const D: usize> {
     /// The implicit viscosity's warm start: the last predicted velocity, `D` values per particle
     /// (empty before the first step).
     pub viscous_warm_start: Vec<f64>,
+    /// Contact state `delta_i` of every particle (empty for the sticking contact).
+    pub contact_state: Vec<f64>,
+    /// Heat split totals (J) since the start (its `air` part is derived, saved as 0).
+    pub heat_split: HeatSplit,
 }
 
 /// A non-finite value found by [`FswSimulation::find_non_finite`].
@@ -80,6 +85,8 @@ impl<const D: usize> FswSimulation<D> {
             &mut into.viscous_warm_start,
             self.step.viscous.last_prediction(),
         );
+        copy(&mut into.contact_state, &self.extras.delta);
+        into.heat_split = self.extras.split;
     }
 
     /// The state now (see [`save_state`](Self::save_state)).
@@ -113,9 +120,11 @@ impl<const D: usize> FswSimulation<D> {
             state.neighbor_reference.is_empty() || state.neighbor_reference.len() == n;
         let warm_ok =
             state.viscous_warm_start.is_empty() || state.viscous_warm_start.len() == n * D;
+        let contact_ok = state.contact_state.len() == self.extras.delta.len();
         if lengths.iter().any(|&l| l != n)
             || !reference_ok
             || !warm_ok
+            || !contact_ok
             || s.kind != self.particles.kind
         {
             return Err(FswError::OutOfRange {
@@ -141,6 +150,9 @@ impl<const D: usize> FswSimulation<D> {
         self.step
             .viscous
             .set_last_prediction(&state.viscous_warm_start);
+        self.extras.delta.clone_from(&state.contact_state);
+        self.step.walls.set_contact_state(&self.extras.delta);
+        self.extras.split = state.heat_split;
         Ok(())
     }
 
