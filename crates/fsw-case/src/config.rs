@@ -266,9 +266,12 @@ pub struct PhysicsConfig {
     pub compressibility_1_pa: Option<f64>,
     /// Effective radius in `l0` (default 2.1).
     pub re_over_l0: Option<f64>,
+    /// Verlet skin of the neighbour list in `l0` (default 0.3): the list holds the pairs within
+    /// `r_e + skin` and is rebuilt when a particle has moved half the skin.
+    pub neighbor_skin_over_l0: Option<f64>,
     /// Viscous solver (default `"pcg_ic0"`).
     pub viscous_solver: Option<SolverName>,
-    /// Viscous relative tolerance (default 1e-6).
+    /// Viscous relative tolerance (default 1e-4).
     pub viscous_tolerance: Option<f64>,
     /// PPE source: `"mixed"` (default; velocity divergence + `gamma` density term) or
     /// `"number_density"`.
@@ -277,7 +280,7 @@ pub struct PhysicsConfig {
     pub pressure_relaxation: Option<f64>,
     /// Pressure solver (default `"pcg_ic0"`).
     pub pressure_solver: Option<SolverName>,
-    /// Pressure relative tolerance (default 1e-6).
+    /// Pressure relative tolerance (default 1e-4).
     pub pressure_tolerance: Option<f64>,
     /// Gravity, m/s^2 along -z (default 9.81; ignored in the plan view).
     pub gravity_m_s2: Option<f64>,
@@ -383,6 +386,14 @@ impl PhysicsConfig {
                 "the compressibility 1/K (1/Pa; aluminium 1/70e9 = 1.4e-11)",
             )?,
             re_over_l0: re,
+            neighbor_skin_over_l0: ranged(
+                "physics.neighbor_skin_over_l0",
+                self.neighbor_skin_over_l0,
+                d.neighbor_skin_over_l0,
+                0.0,
+                2.0,
+                "the Verlet skin in units of l0 (a larger skin rebuilds the list less often but keeps more pairs)",
+            )?,
             viscous_solver: self.viscous_solver.map_or(d.viscous_solver, Into::into),
             viscous_tolerance: tol(
                 "physics.viscous_tolerance",
