@@ -25,7 +25,10 @@
 //!
 //! (translation `v_T` unchanged: the tool still pushes the metal ahead of it; the rotation and
 //! the thread velocity are tangential on an axisymmetric tool, so this scales the tangential
-//! velocity). The tool particles still move by the exact rigid motion. With `delta = 1` the
+//! velocity). With a constant slip ratio the tool particles also turn at `delta omega` (the tool
+//! is axisymmetric, so the surface they stand for is unchanged, and the discrete lattice of the
+//! contact layer does not stir the metal it no longer drives); with Coulomb friction (a state
+//! per particle) they keep the exact rigid motion. With `delta = 1` the
 //! velocity is bitwise the sticking one.
 //!
 //! - **slip ratio** `s`: `delta = 1 - s` everywhere (`s = 0` sticking, `s = 1` full slip: no
@@ -52,8 +55,12 @@
 //! (interface shear `tau_j` times slip speed `(1 - delta) omega r` per area `l0^(D-1)`, over the
 //! particle volume `l0^D`), released in that tool particle and conducted from there into tool
 //! and workpiece, as the contact heating of the first wall layer. `tau_j` is the transmitted
-//! shear, the adjacent metal's current shear stress, so a frictionless contact (full slip)
-//! releases no heat.
+//! shear, the adjacent metal's current equivalent shear stress: the sliding interface shears at
+//! the metal's flow stress (the upper bound `mu p = tau_y` of Schmidt, Hattel & Wert). Since a
+//! viscoplastic metal's flow stress depends only weakly on the strain rate, a slipping contact
+//! moves heat from the metal's plastic dissipation into friction heat at the interface rather
+//! than removing it, and full slip (`s = 1`) still releases friction heat wherever the metal
+//! next to the tool is sheared (by the traverse); the torque the metal receives falls.
 
 use crate::error::{short, FswError};
 use serde::{Deserialize, Serialize};

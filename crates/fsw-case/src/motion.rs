@@ -13,7 +13,7 @@ use nalgebra::{Rotation3, Unit, Vector3};
 /// Sense of the thread-induced axial flow on the probe's lateral face.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum ThreadDirection {
-    /// Material is driven along the axis toward the probe tip (SPEC default).
+    /// Material is driven along the axis toward the probe tip (the default).
     #[default]
     TowardTip,
     /// Material is driven toward the shoulder.
@@ -145,7 +145,7 @@ impl ToolMotion {
 
     /// Thread velocity (m/s) added on the probe's lateral face: `u = pitch n_s` along the axis,
     /// toward the tip (`-a`) or the shoulder (`+a`). The sense of rotation does not change it:
-    /// the direction is a parameter (SPEC §1).
+    /// the direction is a parameter.
     pub fn thread_velocity(&self) -> Vector3<f64> {
         let speed = self.thread_pitch * self.revolutions_per_second.abs();
         let sign = match self.thread_direction {

@@ -20,6 +20,10 @@
 
 use nalgebra::Vector3;
 
+/// Time (s) by which a time below a phase boundary still counts as at the boundary: the
+/// rounding that a sum of millions of time steps can carry, far below any step.
+pub const PHASE_TIME_TOLERANCE: f64 = 1e-9;
+
 /// A phase of the process.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Phase {
@@ -84,11 +88,13 @@ impl ProcessSchedule {
         self.plunge_end() + self.dwell
     }
 
-    /// The phase at time `t` (s): plunge on `[0, t_p)`, dwell on `[t_p, t_w)`, weld from `t_w`.
+    /// The phase at time `t` (s): plunge on `[0, t_p)`, dwell on `[t_p, t_w)`, weld from `t_w`;
+    /// a time within [`PHASE_TIME_TOLERANCE`] below a boundary counts as at it (a run's time is
+    /// a sum of steps and carries their rounding).
     pub fn phase(&self, t: f64) -> Phase {
-        if t < self.plunge_end() {
+        if t < self.plunge_end() - PHASE_TIME_TOLERANCE {
             Phase::Plunge
-        } else if t < self.weld_start() {
+        } else if t < self.weld_start() - PHASE_TIME_TOLERANCE {
             Phase::Dwell
         } else {
             Phase::Weld
@@ -99,8 +105,12 @@ impl ProcessSchedule {
     /// `(v_w max(t - t_w, 0), 0, max(h_p - v_p t, 0))` with `v_w` = `traverse_speed` (m/s).
     /// Without plunge and dwell it is `(v_w t, 0, 0)` bitwise.
     pub fn offset(&self, t: f64, traverse_speed: f64) -> Vector3<f64> {
-        let x = traverse_speed * (t - self.weld_start()).max(0.0);
-        let z = if self.has_plunge() {
+        let x = if self.phase(t) == Phase::Weld {
+            traverse_speed * (t - self.weld_start()).max(0.0)
+        } else {
+            0.0
+        };
+        let z = if self.has_plunge() && self.phase(t) == Phase::Plunge {
             (self.plunge_height - self.plunge_speed * t).max(0.0)
         } else {
             0.0

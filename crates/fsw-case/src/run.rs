@@ -1082,6 +1082,16 @@ fn write_series_plot(
             ],
         },
     ];
+    // A panel without any finite point (the heat shares with the heat off) is left out.
+    let panels: Vec<Panel> = panels
+        .into_iter()
+        .filter(|p| {
+            p.series
+                .iter()
+                .flat_map(|s| s.points.iter())
+                .any(|(x, y)| x.is_finite() && y.is_finite())
+        })
+        .collect();
     line_panels(
         &out_dir.join("series.png"),
         &panels,

@@ -116,6 +116,10 @@ impl<const D: usize> FswSimulation<D> {
             self.extras.delta = vec![model.initial_state(); self.particles.len()];
         }
         self.step.walls.set_contact_state(&self.extras.delta);
+        self.step.walls.set_spin_factor(match model {
+            ContactModel::Slip { slip_ratio } => Some(1.0 - slip_ratio),
+            _ => None,
+        });
     }
 
     /// The contact condition.

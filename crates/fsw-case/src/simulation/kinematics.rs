@@ -37,7 +37,7 @@ enum Mover {
 
 /// [`WallMotion`] of an FSW scene: edge particles at rest; tool particles with the rigid-body
 /// velocity `v e_x + omega a x (x - o(t))` ([`ToolMotion::rigid_velocity`]), plus the thread
-/// velocity `pitch n_s` along the axis ([`ToolMotion::thread_velocity`], SPEC §1) on
+/// velocity `pitch n_s` along the axis ([`ToolMotion::thread_velocity`]) on
 /// [`ToolPart::ProbeLateral`] particles; positions follow the exact rigid motion
 /// ([`ToolMotion::to_tool`] at `t`, [`ToolMotion::to_world`] at `t + dt`), so the tool keeps
 /// its shape to rounding however many steps it turns.
@@ -47,12 +47,18 @@ enum Mover {
 ///
 /// With a contact state `delta_i` ([`set_contact_state`](Self::set_contact_state), see
 /// [`crate::contact`]) the prescribed velocity is `v_T(t) + delta_i (omega a x (x - o(t)) +
-/// u_thread)`; without one (the default, sticking) it is the rigid velocity above.
+/// u_thread)`; without one (the default, sticking) it is the rigid velocity above. With a
+/// uniform spin factor `d` ([`set_spin_factor`](Self::set_spin_factor), the constant slip
+/// ratio's `delta = 1 - s`) the tool particles also *move* as they report: they turn at
+/// `d omega` instead of `omega`. The tool is axisymmetric (the thread is a velocity, not a
+/// shape), so the surface they represent is the same; only the discrete lattice of the
+/// contact layer no longer stirs the metal it is told not to drive.
 #[derive(Debug, Clone)]
 pub struct ToolKinematics<const D: usize> {
     motion: ToolMotion,
     movers: Vec<Mover>,
     delta: Vec<f64>,
+    spin: Option<f64>,
 }
 
 impl<const D: usize> ToolKinematics<D> {
@@ -70,7 +76,14 @@ impl<const D: usize> ToolKinematics<D> {
             motion,
             movers,
             delta: Vec::new(),
+            spin: None,
         }
+    }
+
+    /// Makes the tool particles turn at `factor omega` (-) instead of `omega`; `None` or
+    /// `Some(1.0)` is the rigid motion (bitwise).
+    pub fn set_spin_factor(&mut self, factor: Option<f64>) {
+        self.spin = factor.filter(|&f| f != 1.0);
     }
 
     /// Sets the contact state `delta_i` of every particle (one value per particle; only tool
@@ -121,7 +134,15 @@ impl<const D: usize> WallMotion<D> for ToolKinematics<D> {
         match self.movers[i] {
             Mover::Still => *x,
             Mover::Rigid | Mover::Threaded => {
-                let local = self.motion.to_tool(&lift(x), t);
+                let mut local = self.motion.to_tool(&lift(x), t);
+                if let Some(f) = self.spin {
+                    // The tool frame turns by omega dt; the particle by f omega dt.
+                    let back = nalgebra::Rotation3::from_axis_angle(
+                        &Vector3::z_axis(),
+                        -(1.0 - f) * self.motion.omega() * dt,
+                    );
+                    local = back * local;
+                }
                 project(&self.motion.to_world(&local, t + dt))
             }
         }
