@@ -136,7 +136,10 @@ fn parse(mut args: impl Iterator<Item = String>) -> Result<Args, Option<String>>
             "--max-particles" => max_particles = Some(number("--max-particles", args.next(), 1)?),
             "--set" if sweep => {
                 set = Some(args.next().ok_or_else(|| {
-                    Some("--set needs KEY=V1,V2,..., e.g. --set tool.rotation_rpm=300,500,700".to_string())
+                    Some(
+                        "--set needs KEY=V1,V2,..., e.g. --set tool.rotation_rpm=300,500,700"
+                            .to_string(),
+                    )
                 })?)
             }
             "--set" => return Err(Some("--set is for `sweep`".into())),

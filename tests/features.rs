@@ -85,31 +85,82 @@ fn new_scene_sections_run_and_each_bad_key_is_named() {
     let plan = tiny_plan(10);
     let vol = tiny_volume(10);
     let cases: Vec<(String, &str)> = vec![
-        (format!("{plan}\n[material]\npreset = \"AA9999\"\n"), "preset"),
-        (format!("{plan}\n[material]\npreset = \"A1100\"\nn = 0.0\n"), "material.n"),
-        (format!("{plan}\n[material]\nalpha_per_mpa = 0.05\n"), "material.ln_a"),
+        (
+            format!("{plan}\n[material]\npreset = \"AA9999\"\n"),
+            "preset",
+        ),
+        (
+            format!("{plan}\n[material]\npreset = \"A1100\"\nn = 0.0\n"),
+            "material.n",
+        ),
+        (
+            format!("{plan}\n[material]\nalpha_per_mpa = 0.05\n"),
+            "material.ln_a",
+        ),
         (format!("{plan}\n[material]\nhardness = 3\n"), "hardness"),
-        (format!("{plan}\n[tool_material]\ndensity_kg_m3 = -1.0\n"), "tool_material.density_kg_m3"),
-        (format!("{plan}\n[contact]\nmodel = \"slip\"\nslip_ratio = 2.0\n"), "contact.slip_ratio"),
-        (format!("{plan}\n[contact]\nmodel = \"coulomb\"\n"), "contact.friction_coefficient"),
+        (
+            format!("{plan}\n[tool_material]\ndensity_kg_m3 = -1.0\n"),
+            "tool_material.density_kg_m3",
+        ),
+        (
+            format!("{plan}\n[contact]\nmodel = \"slip\"\nslip_ratio = 2.0\n"),
+            "contact.slip_ratio",
+        ),
+        (
+            format!("{plan}\n[contact]\nmodel = \"coulomb\"\n"),
+            "contact.friction_coefficient",
+        ),
         (format!("{plan}\n[contact]\nmodel = \"glue\"\n"), "model"),
-        (format!("{plan}\n[process]\ndwell_s = -1.0\n"), "process.dwell_s"),
-        (format!("{plan}\n[process]\nplunge_speed_mm_per_min = 60.0\n"), "process.plunge_speed_mm_per_min"),
-        (format!("{vol}\n[process]\nplunge_speed_mm_per_min = 0.0\n"), "process.plunge_speed_mm_per_min"),
-        (format!("{vol}\n[process]\nplunge_speed_mm_per_min = 600.0\nplunge_start_gap_mm = -3.0\n"), "process.plunge_start_gap_mm"),
-        (format!("{vol}\n[process]\nplunge_depth_mm = 1.0\n"), "process.plunge_depth_mm"),
-        (format!("{vol}\n[process]\nplunge_speed_mm_per_min = 1e6\n"), "dt_s"),
-        (format!("{vol}\n[process]\nplunge_rate = 1.0\n"), "plunge_rate"),
+        (
+            format!("{plan}\n[process]\ndwell_s = -1.0\n"),
+            "process.dwell_s",
+        ),
+        (
+            format!("{plan}\n[process]\nplunge_speed_mm_per_min = 60.0\n"),
+            "process.plunge_speed_mm_per_min",
+        ),
+        (
+            format!("{vol}\n[process]\nplunge_speed_mm_per_min = 0.0\n"),
+            "process.plunge_speed_mm_per_min",
+        ),
+        (
+            format!(
+                "{vol}\n[process]\nplunge_speed_mm_per_min = 600.0\nplunge_start_gap_mm = -3.0\n"
+            ),
+            "process.plunge_start_gap_mm",
+        ),
+        (
+            format!("{vol}\n[process]\nplunge_depth_mm = 1.0\n"),
+            "process.plunge_depth_mm",
+        ),
+        (
+            format!("{vol}\n[process]\nplunge_speed_mm_per_min = 1e6\n"),
+            "dt_s",
+        ),
+        (
+            format!("{vol}\n[process]\nplunge_rate = 1.0\n"),
+            "plunge_rate",
+        ),
         (vol.replace("y_mm = 7.5", "y_mm = 30.0"), "probe[1].y_mm"),
-        (vol.replace("name = \"RS\"", "name = \"AS\""), "probe[1].name"),
+        (
+            vol.replace("name = \"RS\"", "name = \"AS\""),
+            "probe[1].name",
+        ),
         (vol.replace("z_mm = 2.0\n\n", "\n"), "probe[0].z_mm"),
-        (vol.replace("output_every = 10", "output_every = 10\nprobe_every = 0"), "time.probe_every"),
+        (
+            vol.replace("output_every = 10", "output_every = 10\nprobe_every = 0"),
+            "time.probe_every",
+        ),
     ];
     for (text, key) in &cases {
         let e = err(text);
         assert!(e.contains(key), "{key}: {e}");
     }
-    eprintln!("scene sections: {} refusals, {:.1} s", cases.len(), t.elapsed().as_secs_f64());
+    eprintln!(
+        "scene sections: {} refusals, {:.1} s",
+        cases.len(),
+        t.elapsed().as_secs_f64()
+    );
 }
 
 #[test]
@@ -141,7 +192,10 @@ fn aa6061_transmits_a_higher_torque_than_a1100_and_the_summary_names_it() {
 
 #[test]
 fn temperature_dependent_properties_follow_the_temperature() {
-    let scene = validated(&format!("{}\n[material]\npreset = \"AA6061\"\n", tiny_plan(2)));
+    let scene = validated(&format!(
+        "{}\n[material]\npreset = \"AA6061\"\n",
+        tiny_plan(2)
+    ));
     let mut sim = plan_view_simulation(&scene).unwrap();
     let law = &scene.materials.workpiece_thermal;
     assert!(law.is_temperature_dependent());
@@ -153,7 +207,11 @@ fn temperature_dependent_properties_follow_the_temperature() {
     let c = sim.heat_capacity();
     for i in (0..c.len()).filter(|&i| !sim.is_tool(i)) {
         // C_i = rho(T_i^n) c_p(T_i^n) of the AA6061 table, exactly
-        assert_eq!(c[i], law.volumetric_heat_capacity(before[i]), "particle {i}");
+        assert_eq!(
+            c[i],
+            law.volumetric_heat_capacity(before[i]),
+            "particle {i}"
+        );
     }
     // 400 K and 700 K differ by 10.7 % in rho c_p: 2678 x 993.7 against 2600 x 1133 J/(m^3 K)
     let ratio = law.volumetric_heat_capacity(700.0) / law.volumetric_heat_capacity(400.0);
@@ -164,14 +222,15 @@ fn temperature_dependent_properties_follow_the_temperature() {
 fn a_plunge_reaches_its_depth_on_time_and_displaces_without_deleting() {
     let t = Instant::now();
     // The probe tip starts 0.5 mm above the plate and plunges 2 mm (1.5 mm probe + 0.5 mm gap)
-    // at 0.1 m/s: the shoulder face reaches the top at t_p = 0.02 s, step 200.
-    let text = tiny_volume(230).replace("tilt_deg = 3.0", "tilt_deg = 0.0")
-        + "\n[process]\nplunge_speed_mm_per_min = 6000.0\nplunge_start_gap_mm = 0.5\ndwell_s = 0.002\n";
+    // at 0.05 m/s: the shoulder face reaches the top at t_p = 0.04 s, step 400.
+    let text = tiny_volume(430).replace("tilt_deg = 3.0", "tilt_deg = 0.0")
+        + "\n[process]\nplunge_speed_mm_per_min = 3000.0\nplunge_start_gap_mm = 0.5\ndwell_s = 0.002\n";
     let scene = validated(&text);
     let mut sim = volume_simulation(&scene).unwrap();
     let l0 = scene.plate.spacing;
     let count = |v: f64| (v / l0).round() as usize;
-    let lattice = count(scene.plate.length) * count(scene.plate.width) * count(scene.plate.thickness);
+    let lattice =
+        count(scene.plate.length) * count(scene.plate.width) * count(scene.plate.thickness);
     let plate = |sim: &FswSimulation<3>| {
         sim.roles()
             .iter()
@@ -191,7 +250,7 @@ fn a_plunge_reaches_its_depth_on_time_and_displaces_without_deleting() {
     let top = scene.plate.thickness;
     assert!(z0 > top, "the probe tip starts above the plate: {z0}");
     let t_p = scene.motion.schedule.plunge_end();
-    assert!((t_p - 0.02).abs() < 1e-15, "{t_p}");
+    assert!((t_p - 0.04).abs() < 1e-15, "{t_p}");
     // Inside the tool: deeper than half a spacing (the tool's particles stand for its surface
     // to l0 / 2), i.e. the point and its six neighbours at l0 / 2 all inside the tool.
     let inside = |sim: &FswSimulation<3>| {
@@ -200,8 +259,7 @@ fn a_plunge_reaches_its_depth_on_time_and_displaces_without_deleting() {
             scene.tool.shoulder.contains(p) || scene.tool.probe.contains(p)
         };
         let (mut deep, mut shallow) = (0, 0);
-        for i in (0..sim.particles().len()).filter(|&i| sim.roles()[i] == ParticleRole::Workpiece)
-        {
+        for i in (0..sim.particles().len()).filter(|&i| sim.roles()[i] == ParticleRole::Workpiece) {
             let local = m.to_tool(&sim.particles().position[i], sim.time());
             if !in_tool(&local) {
                 continue;
@@ -220,18 +278,21 @@ fn a_plunge_reaches_its_depth_on_time_and_displaces_without_deleting() {
         (deep, shallow)
     };
     let (mut max_inside, mut max_shallow) = (0, 0);
-    for step in 1..=230u64 {
+    for step in 1..=430u64 {
         sim.step().unwrap();
         let (deep, shallow) = inside(&sim);
         max_inside = max_inside.max(deep);
         max_shallow = max_shallow.max(shallow);
-        if step == 199 {
+        if step == 399 {
             assert_eq!(sim.motion().phase(sim.time()), Phase::Plunge);
         }
-        if step == 200 {
+        if step == 400 {
             assert_eq!(sim.motion().phase(sim.time()), Phase::Dwell);
             let dz = z0 - tool_z(&sim);
-            assert!((dz - 2e-3).abs() < 1e-12, "the tool descended {dz} m by t_p");
+            assert!(
+                (dz - 2e-3).abs() < 1e-12,
+                "the tool descended {dz} m by t_p"
+            );
             assert_eq!(sim.motion().origin(sim.time()).z, scene.motion.start.z);
         }
     }
@@ -260,7 +321,12 @@ fn a_plunge_reaches_its_depth_on_time_and_displaces_without_deleting() {
 fn full_slip_transmits_no_lateral_torque_and_zero_slip_is_the_sticking_run() {
     let t = Instant::now();
     let base = tiny_plan(30);
-    let dirs = [scratch("stick"), scratch("slip0"), scratch("slip1"), scratch("coulomb")];
+    let dirs = [
+        scratch("stick"),
+        scratch("slip0"),
+        scratch("slip1"),
+        scratch("coulomb"),
+    ];
     let stick = run(&base, &dirs[0]);
     let slip0 = run(
         &format!("{base}\n[contact]\nmodel = \"slip\"\nslip_ratio = 0.0\n"),
@@ -284,8 +350,14 @@ fn full_slip_transmits_no_lateral_torque_and_zero_slip_is_the_sticking_run() {
         t.elapsed().as_secs_f64()
     );
     // zero slip is bitwise the sticking run (series and probes; the timing column aside)
-    assert_eq!(csv(&dirs[0], "series.csv", true), csv(&dirs[1], "series.csv", true));
-    assert_eq!(csv(&dirs[0], "probes.csv", false), csv(&dirs[1], "probes.csv", false));
+    assert_eq!(
+        csv(&dirs[0], "series.csv", true),
+        csv(&dirs[1], "series.csv", true)
+    );
+    assert_eq!(
+        csv(&dirs[0], "probes.csv", false),
+        csv(&dirs[1], "probes.csv", false)
+    );
     // full slip: the probe's lateral face transmits (almost) no torque
     let ratio = (slip1.mean_torque / stick.mean_torque).abs();
     assert!(ratio < 0.02, "full slip keeps {ratio} of the torque");
@@ -315,7 +387,10 @@ fn probes_read_the_particle_they_sit_on_and_a_uniform_field() {
         .position(|p| (p.x - 0.25e-3).abs() < 1e-12 && (p.y - 0.25e-3).abs() < 1e-12)
         .expect("the corner particle");
     let reading = *column(&dir, "probes.csv", "on_edge_K").last().unwrap();
-    assert_eq!(reading, temp[k], "the probe on a particle reads its temperature");
+    assert_eq!(
+        reading, temp[k],
+        "the probe on a particle reads its temperature"
+    );
     let _ = std::fs::remove_dir_all(&dir);
     // Heat off: a uniform 293 K field, read as such by every probe at every sample.
     let dir = scratch("uniform");
@@ -356,14 +431,20 @@ fn the_heat_split_closes_and_names_the_backing_plate() {
 fn a_sweep_of_three_points_writes_the_combined_table() {
     let t = Instant::now();
     let text = tiny_plan(10);
-    let values: Vec<String> = ["300", "500", "700"].iter().map(|s| s.to_string()).collect();
+    let values: Vec<String> = ["300", "500", "700"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
     let sweep = build_sweep(&text, "tiny", "tool.rotation_rpm", &values, None).unwrap();
     let dir = scratch("sweep");
     let summary = run_sweep(&sweep, &dir, &RunOptions::default(), &mut |_, _| {}).unwrap();
     assert_eq!(summary.points.len(), 3);
     let table = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
     assert_eq!(table.lines().count(), 4, "{table}");
-    assert!(table.starts_with("tool.rotation_rpm,finished,mean_torque_N_m"), "{table}");
+    assert!(
+        table.starts_with("tool.rotation_rpm,finished,mean_torque_N_m"),
+        "{table}"
+    );
     for v in ["300", "500", "700"] {
         let d = dir.join(format!("rotation_rpm_{v}"));
         let s = std::fs::read_to_string(d.join("summary.txt")).unwrap();
@@ -381,12 +462,21 @@ fn a_sweep_of_three_points_writes_the_combined_table() {
     // The CLI refuses a point the scene refuses, naming the key, before any run.
     let out = scratch("sweep-cli");
     let o = Command::new(env!("CARGO_BIN_EXE_mps-fsw"))
-        .args(["sweep", "scenes/quick.toml", "--set", "tool.rotation_rpm=500,50000", "--out"])
+        .args([
+            "sweep",
+            "scenes/quick.toml",
+            "--set",
+            "tool.rotation_rpm=500,50000",
+            "--out",
+        ])
         .arg(&out)
         .output()
         .unwrap();
     let e = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{e}");
-    assert!(e.contains("tool.rotation_rpm = 50000") && e.contains("time.dt_s"), "{e}");
+    assert!(
+        e.contains("tool.rotation_rpm = 50000") && e.contains("time.dt_s"),
+        "{e}"
+    );
     assert!(!out.exists());
 }

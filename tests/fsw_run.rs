@@ -66,7 +66,13 @@ fn a_run_writes_every_output_atomically() {
     // a sample every output_every / 10 = 1 step, and one at t = 0
     assert_eq!(probes.lines().count(), 1 + 21);
     let summary = std::fs::read_to_string(out.join("summary.txt")).unwrap();
-    for line in ["material              A1100", "contact               sticking", "heat split", "asymmetry", "probe peaks"] {
+    for line in [
+        "material              A1100",
+        "contact               sticking",
+        "heat split",
+        "asymmetry",
+        "probe peaks",
+    ] {
         assert!(summary.contains(line), "{line}: {summary}");
     }
     // No temporary file is left behind.

@@ -851,7 +851,10 @@ impl SceneConfig {
         }
         if plan {
             for (key, v) in [
-                ("process.plunge_speed_mm_per_min", process.plunge_speed_mm_per_min),
+                (
+                    "process.plunge_speed_mm_per_min",
+                    process.plunge_speed_mm_per_min,
+                ),
                 ("process.plunge_start_gap_mm", process.plunge_start_gap_mm),
                 ("process.plunge_depth_mm", process.plunge_depth_mm),
             ] {
@@ -965,7 +968,11 @@ impl SceneConfig {
                 "the thread pitch must be finite and >= 0 (mm per revolution; 0 disables the thread)",
             ));
         }
-        let top = if plan { 0.0 } else { plate.thickness - depth * MM };
+        let top = if plan {
+            0.0
+        } else {
+            plate.thickness - depth * MM
+        };
         let start = Vector3::new(0.5 * plate.length, 0.5 * plate.width, top);
         let mut motion = ToolMotion::from_paper_units(
             t.rotation_rpm,
@@ -1082,7 +1089,8 @@ impl SceneConfig {
         } else {
             motion.thread_pitch * motion.revolutions_per_second.abs()
         };
-        let u_max = radius * motion.omega().abs() + motion.traverse_speed.max(plunge_speed) + thread;
+        let u_max =
+            radius * motion.omega().abs() + motion.traverse_speed.max(plunge_speed) + thread;
         let courant = time.dt_s * u_max / plate.spacing;
         if courant > MAX_COURANT {
             return Err(FswError::key(

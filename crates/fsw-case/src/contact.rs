@@ -196,7 +196,9 @@ impl ContactConfig {
             Some(x) => Err(FswError::key(
                 key,
                 x,
-                format!("this key is for contact.model = \"{for_model}\": remove it or set that model"),
+                format!(
+                    "this key is for contact.model = \"{for_model}\": remove it or set that model"
+                ),
             )),
             None => Ok(()),
         };
@@ -244,13 +246,11 @@ impl ContactConfig {
                 unused("contact.slip_ratio", self.slip_ratio, "slip")?;
                 let mu = match self.friction_coefficient {
                     Some(m) if m.is_finite() && m > 0.0 && m <= 2.0 => m,
-                    Some(m) => {
-                        return Err(FswError::key(
-                            "contact.friction_coefficient",
-                            m,
-                            "the friction coefficient lies in (0, 2] (steel on aluminium 0.3 to 0.6)",
-                        ))
-                    }
+                    Some(m) => return Err(FswError::key(
+                        "contact.friction_coefficient",
+                        m,
+                        "the friction coefficient lies in (0, 2] (steel on aluminium 0.3 to 0.6)",
+                    )),
                     None => {
                         return Err(FswError::key(
                             "contact.friction_coefficient",

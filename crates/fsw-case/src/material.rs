@@ -522,7 +522,13 @@ mod tests {
         assert_eq!(paper.workpiece_name, "A1100");
         assert_eq!(paper.workpiece, {
             let a = materials::presets::a1100();
-            Workpiece::new("scene material", *a.flow_stress(), *a.thermal(), a.solidus()).unwrap()
+            Workpiece::new(
+                "scene material",
+                *a.flow_stress(),
+                *a.thermal(),
+                a.solidus(),
+            )
+            .unwrap()
         });
         let m = paper.fsw_materials(293.0);
         let old = FswMaterials::paper(293.0);
@@ -553,7 +559,10 @@ mod tests {
         let cases = [
             ("[material]\nalpha_per_mpa = 0.045\n", "material.ln_a"),
             ("[material]\npreset = \"A1100\"\nn = -1.0\n", "material.n"),
-            ("[material]\npreset = \"A1100\"\nln_a = 1e300\n", "material.ln_a"),
+            (
+                "[material]\npreset = \"A1100\"\nln_a = 1e300\n",
+                "material.ln_a",
+            ),
             (
                 "[material]\npreset = \"A1100\"\ntemperature_dependent = true\n",
                 "material.temperature_dependent",

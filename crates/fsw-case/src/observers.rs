@@ -14,7 +14,9 @@ use crate::output::tracer::{
     render_tracer_paths, TracerPath, TracerPicture, ADVANCING_COLOUR, EDGE_COLOUR,
     RETREATING_COLOUR, TOOL_COLOUR,
 };
-use crate::output::{render_section, ColourMap, OutputError, SectionImage, SectionPlane, TimeSeries};
+use crate::output::{
+    render_section, ColourMap, OutputError, SectionImage, SectionPlane, TimeSeries,
+};
 use crate::probes::{interpolate, ProbeSpec};
 use crate::run::{PROBES_FILE, PROBES_PLOT, TRACER_PATHS};
 use crate::scene::{joint_side, JointSide, ParticleRole};

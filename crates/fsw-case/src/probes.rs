@@ -91,7 +91,10 @@ pub fn validate_probes(
             return Err(FswError::entry(
                 key("name"),
                 k as f64,
-                format!("the name \"{}\" is taken by an earlier probe: give each probe its own name", p.name),
+                format!(
+                    "the name \"{}\" is taken by an earlier probe: give each probe its own name",
+                    p.name
+                ),
             ));
         }
         let within = |field: &str, v: f64, hi_mm: f64| {
@@ -180,7 +183,9 @@ mod tests {
         let l0 = 0.5e-3;
         let re = 2.1 * l0;
         let pos = lattice(l0);
-        let t: Vec<f64> = (0..pos.len()).map(|i| 293.0 + (i * 37 % 101) as f64).collect();
+        let t: Vec<f64> = (0..pos.len())
+            .map(|i| 293.0 + (i * 37 % 101) as f64)
+            .collect();
         for i in [0, 77, 130] {
             assert_eq!(interpolate(&pos, &t, &pos[i], re), t[i]);
         }

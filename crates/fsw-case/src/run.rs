@@ -32,12 +32,12 @@
 use crate::checkpoint::{Checkpoint, DriverState, CHECKPOINT_FILE};
 use crate::config::{SceneConfig, SceneKind, ValidatedScene};
 use crate::limits::check_resources;
+use crate::observers::Observers;
 use crate::output::chart::{line_panels, Axes, Panel, Series};
 use crate::output::{
     render_section, write_atomic, OutputError, ParticleFrame, PvdIndex, SectionImage, SectionPlane,
     TimeSeries,
 };
-use crate::observers::Observers;
 use crate::process::Phase;
 use crate::rundir::{self, FAILURE_FRAME, SCENE_FILE, SUMMARY_FILE};
 use crate::scene::{build_plan_view, build_scene, ParticleRole};
@@ -705,8 +705,7 @@ impl<'a, const D: usize> Driver<'a, D> {
                 // The frame and its pictures first, then its row, then its index entry.
                 let name = format!("frame_{:06}.vtu", sim.steps());
                 write_vtu(sim, &self.labels, &self.out_dir.join(&name))?;
-                self.observers
-                    .step_pictures(sim, scene, self.out_dir)?;
+                self.observers.step_pictures(sim, scene, self.out_dir)?;
                 self.observers.write_probes()?;
                 self.series.push(&row)?;
                 self.pvd.push(sim.time(), &name)?;
@@ -1106,10 +1105,18 @@ fn process_title(scene: &ValidatedScene) -> String {
     let s = scene.motion.schedule;
     let mut t = "process: ".to_string();
     if s.has_plunge() {
-        t.push_str(&format!("{} to {:.3} s, ", Phase::Plunge.name(), s.plunge_end()));
+        t.push_str(&format!(
+            "{} to {:.3} s, ",
+            Phase::Plunge.name(),
+            s.plunge_end()
+        ));
     }
     if s.dwell > 0.0 {
-        t.push_str(&format!("{} to {:.3} s, ", Phase::Dwell.name(), s.weld_start()));
+        t.push_str(&format!(
+            "{} to {:.3} s, ",
+            Phase::Dwell.name(),
+            s.weld_start()
+        ));
     }
     t.push_str(Phase::Weld.name());
     t

@@ -118,10 +118,7 @@ pub fn parse_set(arg: &str) -> Result<(String, Vec<String>), SweepError> {
     let key = key.trim();
     let valid_key = !key.is_empty()
         && key.split('.').all(|part| {
-            !part.is_empty()
-                && part
-                    .chars()
-                    .all(|c| c.is_ascii_alphanumeric() || c == '_')
+            !part.is_empty() && part.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
         });
     if !valid_key {
         return Err(err(
@@ -130,7 +127,9 @@ pub fn parse_set(arg: &str) -> Result<(String, Vec<String>), SweepError> {
     }
     let values: Vec<String> = values.split(',').map(|v| v.trim().to_string()).collect();
     if values.iter().any(String::is_empty) {
-        return Err(err("a value is empty: give values separated by commas, e.g. 300,500,700"));
+        return Err(err(
+            "a value is empty: give values separated by commas, e.g. 300,500,700",
+        ));
     }
     if values.len() > MAX_POINTS {
         return Err(err(&format!("a sweep has at most {MAX_POINTS} points")));
@@ -307,16 +306,19 @@ pub fn loglog_slope(points: &[(f64, f64)]) -> f64 {
 
 impl SweepSummary {
     fn finished(&self) -> impl Iterator<Item = (f64, &RunSummary)> {
-        self.points.iter().filter_map(|p| match (&p.outcome, p.number) {
-            (Ok(s), Some(x)) if s.status == RunStatus::Finished => Some((x, s)),
-            _ => None,
-        })
+        self.points
+            .iter()
+            .filter_map(|p| match (&p.outcome, p.number) {
+                (Ok(s), Some(x)) if s.status == RunStatus::Finished => Some((x, s)),
+                _ => None,
+            })
     }
 
     fn analyse(&mut self) {
         let pts: Vec<(f64, f64)> = self.finished().map(|(x, s)| (x, s.mean_power)).collect();
         self.power_exponent = loglog_slope(&pts);
-        let mut torque: Vec<(f64, f64)> = self.finished().map(|(x, s)| (x, s.mean_torque)).collect();
+        let mut torque: Vec<(f64, f64)> =
+            self.finished().map(|(x, s)| (x, s.mean_torque)).collect();
         torque.sort_by(|a, b| a.0.total_cmp(&b.0));
         self.torque_falls = (torque.len() >= 2).then(|| torque.windows(2).all(|w| w[1].1 < w[0].1));
     }
@@ -346,7 +348,10 @@ impl SweepSummary {
             s.push('\n');
         }
         match self.torque_falls {
-            Some(true) => s.push_str(&format!("torque falls at every step of rising {}\n", self.key)),
+            Some(true) => s.push_str(&format!(
+                "torque falls at every step of rising {}\n",
+                self.key
+            )),
             Some(false) => s.push_str(&format!(
                 "torque does not fall at every step of rising {}{}\n",
                 self.key,
@@ -572,7 +577,12 @@ mod tests {
         let (k, v) = parse_set("tool.rotation_rpm=300,500,700").unwrap();
         assert_eq!(k, "tool.rotation_rpm");
         assert_eq!(v, ["300", "500", "700"]);
-        for bad in ["tool.rotation_rpm", "=1,2", "tool..x=1", "tool.rotation_rpm=1,,2"] {
+        for bad in [
+            "tool.rotation_rpm",
+            "=1,2",
+            "tool..x=1",
+            "tool.rotation_rpm=1,,2",
+        ] {
             assert!(parse_set(bad).is_err(), "{bad}");
         }
     }
@@ -600,7 +610,10 @@ mod tests {
         let e = build_sweep(QUICK, "q", "tool.rotation_rpm", &fast, None)
             .unwrap_err()
             .to_string();
-        assert!(e.contains("tool.rotation_rpm = 50000") && e.contains("dt_s"), "{e}");
+        assert!(
+            e.contains("tool.rotation_rpm = 50000") && e.contains("dt_s"),
+            "{e}"
+        );
         let e = build_sweep(QUICK, "q", "tool.rotation_rpm.x", &values, None)
             .unwrap_err()
             .to_string();

@@ -231,7 +231,9 @@ pub fn aa6061_thermal() -> TabulatedThermal {
     TabulatedThermal::new(
         table(
             "rho(T) (density, kg/m^3)",
-            [2690.0, 2690.0, 2670.0, 2660.0, 2660.0, 2630.0, 2630.0, 2600.0],
+            [
+                2690.0, 2690.0, 2670.0, 2660.0, 2660.0, 2630.0, 2630.0, 2600.0,
+            ],
         ),
         table(
             "k(T) (conductivity, W/(m K))",

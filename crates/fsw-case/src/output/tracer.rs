@@ -96,7 +96,12 @@ pub fn render_tracer_paths(path: &Path, pic: &TracerPicture<'_>) -> Result<(), O
             .map_err(draw_err(path))?;
         let areas = root.split_evenly((1, panels));
         let views: [(&str, &str, (f64, f64), usize); 2] = [
-            ("plan: x along the weld (mm)", "y across the joint (mm)", (y0, y1), 1),
+            (
+                "plan: x along the weld (mm)",
+                "y across the joint (mm)",
+                (y0, y1),
+                1,
+            ),
             ("side: x along the weld (mm)", "z (mm)", (z0, z1), 2),
         ];
         for (area, &(xl, yl, (v0, v1), k)) in areas.iter().zip(views.iter()) {
@@ -178,7 +183,11 @@ mod tests {
             points: (0..50)
                 .map(|k| {
                     let a = k as f64 * 0.1;
-                    Vector3::new(0.01 + r * a.cos(), 0.01 + r * a.sin(), 0.003 - 1e-5 * k as f64)
+                    Vector3::new(
+                        0.01 + r * a.cos(),
+                        0.01 + r * a.sin(),
+                        0.003 - 1e-5 * k as f64,
+                    )
                 })
                 .collect(),
         };
