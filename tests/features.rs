@@ -360,9 +360,9 @@ fn full_slip_transmits_no_lateral_torque_and_zero_slip_is_the_sticking_run() {
     );
     // full slip: the probe's lateral face transmits (almost) no torque
     let ratio = (slip1.mean_torque / stick.mean_torque).abs();
-    assert!(ratio < 0.02, "full slip keeps {ratio} of the torque");
-    // the sliding interface shears at the metal's flow stress: friction heat is released
-    assert!(slip1.mean_friction_heat > 0.0 && slip1.mean_friction_heat.is_finite());
+    assert!(ratio < 1e-3, "full slip keeps {ratio} of the torque");
+    // full slip: no torque, so no spindle power to turn into friction heat
+    assert!(slip1.mean_friction_heat.abs() < 0.02 * stick.mean_power);
     // Coulomb: between the two
     assert!(coulomb.mean_torque < stick.mean_torque && coulomb.mean_torque > slip1.mean_torque);
     for d in &dirs {

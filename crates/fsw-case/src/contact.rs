@@ -46,21 +46,29 @@
 //! # Friction heat
 //!
 //! Where the workpiece slips, the tool does work against the interface shear that the flow does
-//! not receive. Per tool particle of the first layer (next to the workpiece), per unit volume,
+//! not receive. The interface transmits the same shear stress to both sides, so the spindle
+//! torque is the torque `M` the metal receives (the stress-based
+//! [`ToolLoads::torque`](crate::simulation::ToolLoads::torque)), the spindle power is
+//! `omega M`, the metal takes
+//! `delta omega M` of it (it moves at `delta omega r` at the contact) and the interface turns the
+//! rest, `(1 - delta) omega M`, into heat. Per tool particle of the first layer (next to the
+//! workpiece), per unit volume,
 //!
 //! ```text
-//! Q_j = (1 - delta_j) tau_j |omega a x (x_j - o)| / l0
+//! Q_j = c (1 - delta_j) w_j,   w_j = tau_j |omega a x (x_j - o)| / l0,   c = omega M / sum_j V w_j
 //! ```
 //!
-//! (interface shear `tau_j` times slip speed `(1 - delta) omega r` per area `l0^(D-1)`, over the
-//! particle volume `l0^D`), released in that tool particle and conducted from there into tool
-//! and workpiece, as the contact heating of the first wall layer. `tau_j` is the transmitted
-//! shear, the adjacent metal's current equivalent shear stress: the sliding interface shears at
-//! the metal's flow stress (the upper bound `mu p = tau_y` of Schmidt, Hattel & Wert). Since a
-//! viscoplastic metal's flow stress depends only weakly on the strain rate, a slipping contact
-//! moves heat from the metal's plastic dissipation into friction heat at the interface rather
-//! than removing it, and full slip (`s = 1`) still releases friction heat wherever the metal
-//! next to the tool is sheared (by the traverse); the torque the metal receives falls.
+//! (`tau_j` the equivalent shear stress `sqrt(3) eta epsdot` of the adjacent metal, so `w_j`
+//! distributes the interface power like shear stress times tool speed per area `l0^(D-1)` over
+//! the particle volume `l0^D`; `c` scales the distribution to the step's spindle power, `M` of
+//! the same step, zero where `omega M <= 0`). The heat is released in those tool particles and
+//! conducted from there into tool and workpiece, as the contact heating of the first wall layer.
+//! For a constant slip ratio the friction heat is exactly `s omega M`: the total heat input
+//! stays `omega M`, a share `s` of it moves from the metal's plastic dissipation to the
+//! interface, and full slip (`M = 0`: no tangential drive) releases none. The slip ratio lowers
+//! the torque only as much as the metal's flow stress falls with the lower strain rate (little,
+//! for a viscoplastic metal); the Coulomb model lowers it where `mu p < tau_y` caps the contact
+//! shear (Colegrove & Shercliff 2005's reason for slip).
 
 use crate::error::{short, FswError};
 use serde::{Deserialize, Serialize};

@@ -154,9 +154,10 @@ impl<const D: usize> FswSimulation<D> {
             .map_or(&[][..], |h| &h.particles().heat_capacity)
     }
 
-    /// Before the heat step: thermal properties at `T^n`, the friction heat sources, the
-    /// contact state for the next step, `T^n` kept for the heat split.
-    pub(super) fn before_heat(&mut self, dt: f64) -> Result<(), StepError> {
+    /// Before the heat step: thermal properties at `T^n`, the friction heat sources (from the
+    /// step's torque `torque`, N m; N in 2-D), the contact state for the next step, `T^n` kept
+    /// for the heat split.
+    pub(super) fn before_heat(&mut self, dt: f64, torque: f64) -> Result<(), StepError> {
         if let (Some((w, t)), Some(heat)) = (&self.extras.thermal, self.heat.as_mut()) {
             let th = heat.particles_mut();
             let (is_tool, temp) = (&self.is_tool, &self.temperature);
@@ -207,6 +208,9 @@ impl<const D: usize> FswSimulation<D> {
         });
         let l0 = self.l0;
         let (near, delta) = (&ex.near, &ex.delta);
+        // Contact weights w_j = tau_j |omega a x (x_j - o)| / l0 (W/m^3 at sticking), then the
+        // sources Q_j = c (1 - delta_j) w_j with c scaling sum_j V w_j to the spindle power
+        // omega M (see crate::contact).
         ex.friction_source.resize(n, 0.0);
         ex.friction_source
             .par_iter_mut()
@@ -217,10 +221,21 @@ impl<const D: usize> FswSimulation<D> {
                     0.0
                 } else {
                     let x = super::lift(&p.position[j]);
-                    (1.0 - delta[j]) * tau * motion.rotation_velocity(&x, time).norm() / l0
+                    tau * motion.rotation_velocity(&x, time).norm() / l0
                 };
             });
         let vol = l0.powi(D as i32);
+        let total: f64 = ex.friction_source.iter().sum::<f64>() * vol;
+        let spindle = (motion.omega() * torque).max(0.0);
+        let scale = if total > 0.0 && spindle.is_finite() {
+            spindle / total
+        } else {
+            0.0
+        };
+        ex.friction_source
+            .par_iter_mut()
+            .zip(delta.par_iter())
+            .for_each(|(q, d)| *q *= scale * (1.0 - d));
         ex.friction_heat = ex.friction_source.iter().sum::<f64>() * vol;
         if self.heat.is_none() {
             // Nothing to release the heat into: it is reported, not added.

@@ -773,7 +773,7 @@ impl<const D: usize> FswSimulation<D> {
         let t2 = std::time::Instant::now();
         let loads = self.tool_loads().map_err(step_err)?;
         let t3 = std::time::Instant::now();
-        self.before_heat(mps.dt).map_err(step_err)?;
+        self.before_heat(mps.dt, loads.torque).map_err(step_err)?;
         let (heat, plastic_heat, heat_into_tool, heat_to_air) = self.heat_step(start, mps.dt)?;
         self.after_heat(mps.dt);
         let tool_contact_heat = match &self.heat {
