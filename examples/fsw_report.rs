@@ -424,7 +424,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (a, b) = (&models[0].averaged, &models[1].averaged);
     writeln!(md, "\n- **Circulating flow below the shoulder**: the meridional circulation is {:.2} mm^2/s with the cylindrical probe and {:.2} mm^2/s with the conical one (ratio {:.2}); the meridional flow is {:.1} % of the circumferential one in Model 1 and {:.1} % in Model 2. Answer: {}", a.circulation * 1e6, b.circulation * 1e6, a.circulation / b.circulation, 100.0 * a.meridional_rms / a.circumferential_rms, 100.0 * b.meridional_rms / b.circumferential_rms, if a.circulation > 1.2 * b.circulation && b.circulation > 0.0 { "both models circulate in the same sense (down along the probe, out at depth, up under the outer shoulder); the cylindrical probe's circulation is the stronger, the conical probe weakens it but does not remove it, so the paper's 'no such circulation with Model 2' is reproduced only as a weaker circulation." } else if a.circulation > 0.0 && b.circulation <= 0.0 { "a circulation with Model 1 and none with Model 2, as the paper reports." } else { "no clear difference between the models." })?;
     writeln!(md, "- **Temperature at the probe tip**: {:.1} K below the cylindrical tip, {:.1} K below the conical one ({:+.1} K). Answer: {}", a.t_tip, b.t_tip, b.t_tip - a.t_tip, if b.t_tip < a.t_tip { "yes, Model 2 is cooler at the probe tip, as the paper reports." } else { "no, Model 2 is not cooler at the probe tip." })?;
-    writeln!(md, "\n## Sanity against SPEC §4\n")?;
+    writeln!(md, "\n## Sanity against the paper's parameters\n")?;
     writeln!(
         md,
         "| check | expected | {} | {} |",
@@ -468,6 +468,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "| ![](fsw/model1_{pic}.png) | ![](fsw/model2_{pic}.png) |"
         )?;
     }
+    // The contact, probe, tracer and sweep studies of the quick scene (their own commands).
+    md.push('\n');
+    md.push_str(include_str!("fsw_report_studies.md"));
     mps_fsw::output::write_atomic(Path::new("docs/fsw.md"), md.as_bytes())?;
     println!("wrote docs/fsw.md");
     Ok(())

@@ -1,4 +1,4 @@
-//! The coupled FSW step (SPEC §1, §3): the workpiece as a highly viscous fluid whose viscosity
+//! The coupled FSW step (the paper's model): the workpiece as a highly viscous fluid whose viscosity
 //! follows the flow-stress law, driven by the rigid, rotating and traversing tool, with plastic
 //! heating and conduction in tool and workpiece.
 //!
@@ -103,7 +103,7 @@ impl SolverChoice {
     }
 }
 
-/// The PPE source of an FSW run (SPEC §3.1 step 3).
+/// The PPE source of an FSW run (step 3 of the semi-implicit step).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum FswPressureSource {
     /// Number-density source (Koshizuka & Oka), `b = -gamma (rho/dt^2)(n* - n0)/n0`.
@@ -163,7 +163,7 @@ pub struct FswPhysics {
     /// Ambient and initial temperature `T_inf`, K. Paper: 293.
     pub ambient: f64,
     /// Time scheme of the heat step. Default forward Euler: `alpha dt / l0^2` is about 0.04 at
-    /// the paper's step (SPEC §3.3), well inside its limit, which the solver checks every step.
+    /// the paper's step, well inside its limit, which the solver checks every step.
     pub heat_scheme: TimeScheme,
     /// Compressibility `1/K` on the PPE diagonal, 1/Pa. Default `1/70 GPa` (aluminium's bulk
     /// modulus): keeps the PPE well posed where a cluster of particles touches no free surface
@@ -239,7 +239,7 @@ impl std::fmt::Debug for FswMaterials {
 }
 
 impl FswMaterials {
-    /// The paper's materials (SPEC §2): A1100 with the Sellars–Tegart viscosity and its
+    /// The paper's materials: A1100 with the Sellars–Tegart viscosity and its
     /// documented regularisation, the paper's tool, `beta = 0.9`; properties at `ambient` (K).
     pub fn paper(ambient: f64) -> Self {
         use materials::ThermalProperties;
