@@ -480,3 +480,26 @@ fn a_sweep_of_three_points_writes_the_combined_table() {
     );
     assert!(!out.exists());
 }
+
+#[test]
+fn every_scene_file_validates() {
+    let mut seen = 0;
+    for dir in ["scenes", "scenes/studies"] {
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_some_and(|e| e == "toml") {
+                let text = std::fs::read_to_string(&path).unwrap();
+                let name = path.display().to_string();
+                let scene = SceneConfig::parse(&text, &name)
+                    .and_then(|c| c.validate(&name))
+                    .unwrap_or_else(|e| panic!("{name}: {e}"));
+                if name.ends_with("plunge_dwell_weld.toml") {
+                    let s = scene.motion.schedule;
+                    assert!(s.has_plunge() && s.dwell > 0.0 && scene.end > s.weld_start());
+                }
+                seen += 1;
+            }
+        }
+    }
+    assert!(seen >= 9, "{seen} scene files");
+}

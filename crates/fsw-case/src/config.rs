@@ -26,7 +26,7 @@
 //! dt_s = 1.0e-4
 //! end_s = 0.82
 //! output_every = 100
-//! # probe_every = 10            # thermocouple and tracer samples (default output_every / 10)
+//! # probe_every = 10            # thermocouple and tracer samples (default output_every / 10, fewer for very long runs)
 //! ```
 //!
 //! Optional tables: `[scene]` (the model), `[physics]` (switches and numerics), `[material]` and
@@ -159,7 +159,7 @@ pub struct TimeConfig {
     /// Steps between outputs.
     pub output_every: usize,
     /// Steps between thermocouple-probe and tracer samples (default `output_every / 10`, at
-    /// least 1).
+    /// least 1 and at least `steps / MAX_PROBE_SAMPLES`).
     pub probe_every: Option<usize>,
 }
 
@@ -1020,7 +1020,12 @@ impl SceneConfig {
             ));
         }
         let probe_every = match time.probe_every {
-            None => (time.output_every / 10).max(1),
+            // The default takes no more samples than a run may take.
+            None => (time.output_every / 10).max(1).max(
+                (steps / MAX_PROBE_SAMPLES as f64)
+                    .ceil()
+                    .min(usize::MAX as f64) as usize,
+            ),
             Some(0) => {
                 return Err(FswError::key(
                     "time.probe_every",
