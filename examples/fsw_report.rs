@@ -475,6 +475,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "| ![](fsw/model1_{pic}.png) | ![](fsw/model2_{pic}.png) |"
         )?;
     }
+    // The contact, probe, tracer and sweep studies of the quick scene (their own commands).
+    md.push('\n');
+    md.push_str(include_str!("fsw_report_studies.md"));
     mps_fsw::output::write_atomic(Path::new("docs/fsw.md"), md.as_bytes())?;
     println!("wrote docs/fsw.md");
     Ok(())

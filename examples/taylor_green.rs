@@ -47,6 +47,7 @@ fn picture(path: &Path, title: &str, p: &Particles<2>, n: usize, amplitude: f64)
         arrow_every: 1,
         include: None,
         axis_labels: ["x / L", "y / L"],
+        colours: Default::default(),
     };
     // Squares of 0.66 l0: even particles leave thin white seams, crowding and holes show.
     let plane = SectionPlane {

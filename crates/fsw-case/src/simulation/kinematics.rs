@@ -44,10 +44,21 @@ enum Mover {
 ///
 /// In 2-D (the plan view) points are embedded in the plane `z = 0`; the motion must then have
 /// no tilt (the axis is `z`) and its start must lie in the plane.
+///
+/// With a contact state `delta_i` ([`set_contact_state`](Self::set_contact_state), see
+/// [`crate::contact`]) the prescribed velocity is `v_T(t) + delta_i (omega a x (x - o(t)) +
+/// u_thread)`; without one (the default, sticking) it is the rigid velocity above. With a
+/// uniform spin factor `d` ([`set_spin_factor`](Self::set_spin_factor), the constant slip
+/// ratio's `delta = 1 - s`) the tool particles also *move* as they report: they turn at
+/// `d omega` instead of `omega`. The tool is axisymmetric (the thread is a velocity, not a
+/// shape), so the surface they represent is the same; only the discrete lattice of the
+/// contact layer no longer stirs the metal it is told not to drive.
 #[derive(Debug, Clone)]
 pub struct ToolKinematics<const D: usize> {
     motion: ToolMotion,
     movers: Vec<Mover>,
+    delta: Vec<f64>,
+    spin: Option<f64>,
 }
 
 impl<const D: usize> ToolKinematics<D> {
@@ -61,7 +72,30 @@ impl<const D: usize> ToolKinematics<D> {
                 _ => Mover::Still,
             })
             .collect();
-        Self { motion, movers }
+        Self {
+            motion,
+            movers,
+            delta: Vec::new(),
+            spin: None,
+        }
+    }
+
+    /// Makes the tool particles turn at `factor omega` (-) instead of `omega`; `None` or
+    /// `Some(1.0)` is the rigid motion (bitwise).
+    pub fn set_spin_factor(&mut self, factor: Option<f64>) {
+        self.spin = factor.filter(|&f| f != 1.0);
+    }
+
+    /// Sets the contact state `delta_i` of every particle (one value per particle; only tool
+    /// particles use theirs); an empty slice restores the sticking contact.
+    pub fn set_contact_state(&mut self, delta: &[f64]) {
+        self.delta.clear();
+        self.delta.extend_from_slice(delta);
+    }
+
+    /// The contact state of every particle (empty: sticking).
+    pub fn contact_state(&self) -> &[f64] {
+        &self.delta
     }
 
     /// The tool motion.
@@ -77,6 +111,16 @@ impl<const D: usize> ToolKinematics<D> {
 
 impl<const D: usize> WallMotion<D> for ToolKinematics<D> {
     fn velocity(&self, t: f64, i: usize, x: &SVector<f64, D>) -> SVector<f64, D> {
+        if let (Some(&d), true) = (self.delta.get(i), self.movers[i] != Mover::Still) {
+            let x = lift(x);
+            let m = &self.motion;
+            let v = m.translation_velocity(t) + m.rotation_velocity(&x, t) * d;
+            return project(&if self.movers[i] == Mover::Threaded {
+                v + m.thread_velocity() * d
+            } else {
+                v
+            });
+        }
         match self.movers[i] {
             Mover::Still => SVector::zeros(),
             Mover::Rigid => project(&self.motion.rigid_velocity(&lift(x), t)),
@@ -90,7 +134,15 @@ impl<const D: usize> WallMotion<D> for ToolKinematics<D> {
         match self.movers[i] {
             Mover::Still => *x,
             Mover::Rigid | Mover::Threaded => {
-                let local = self.motion.to_tool(&lift(x), t);
+                let mut local = self.motion.to_tool(&lift(x), t);
+                if let Some(f) = self.spin {
+                    // The tool frame turns by omega dt; the particle by f omega dt.
+                    let back = nalgebra::Rotation3::from_axis_angle(
+                        &Vector3::z_axis(),
+                        -(1.0 - f) * self.motion.omega() * dt,
+                    );
+                    local = back * local;
+                }
                 project(&self.motion.to_world(&local, t + dt))
             }
         }
@@ -138,5 +190,16 @@ mod tests {
         let k2 = ToolKinematics::<2>::new(m2, &roles);
         let v = k2.velocity(0.0, 1, &Vector2::new(1.0, 0.0));
         assert!((v - Vector2::new(0.0, 2.0 * std::f64::consts::PI)).norm() < 1e-12);
+        // Contact state: delta = 1 is bitwise the sticking velocity, delta = 0 keeps only the
+        // translation, the edge stays at rest.
+        let mut s = k.clone();
+        s.set_contact_state(&[1.0, 1.0, 1.0]);
+        for i in 0..3 {
+            assert_eq!(s.velocity(0.3, i, &x), k.velocity(0.3, i, &x));
+        }
+        s.set_contact_state(&[0.0, 0.0, 0.0]);
+        assert_eq!(s.velocity(0.3, 1, &x), motion.translation_velocity(0.3));
+        assert_eq!(s.velocity(0.3, 2, &x), motion.translation_velocity(0.3));
+        assert_eq!(s.velocity(0.3, 0, &x), Vector3::zeros());
     }
 }
