@@ -310,6 +310,42 @@ pub struct StepReport {
 /// The semi-implicit MPS step, generic over the weight `W`, viscous term `V`, pressure source `S`,
 /// gradient scheme `G`, linear solver `L` and wall motion `M`. Keeps the neighbour list, the PPE
 /// buffers and the time between calls.
+///
+/// A water column collapsing in a tank (MPS-Basic's settings: number-density source,
+/// artificial compressibility, minimum-value pressure gradient):
+///
+/// ```
+/// use mps_kernels::{InverseDistance, MinimumValue, StandardGradient};
+/// use mps_solvers::linear::{Pcg, SolverSettings};
+/// use mps_solvers::*;
+/// use nalgebra::Vector2;
+///
+/// let l0 = 0.02; // particle spacing (m)
+/// // 12 x 10 tank nodes, a 5 x 6 water column, 2 wall and 2 dummy layers.
+/// let mut particles = Particles::<2>::tank(l0, [12, 10], [5, 6], 2, 2)?;
+/// let gravity = Vector2::new(0.0, -9.81); // m/s^2
+/// let mut config = StepConfig::new(l0, 1000.0, gravity, TimeStepControl::Fixed(1e-3));
+/// config.pressure.compressibility = 0.45e-9; // 1/Pa
+/// let mut step = SemiImplicitStep::new(
+///     config,
+///     InverseDistance,
+///     NoViscosity,
+///     NumberDensitySource::default(),
+///     MinimumValue(StandardGradient),
+///     Pcg::ic0(SolverSettings::default()),
+///     StaticWalls,
+/// )?;
+/// for _ in 0..5 {
+///     step.step(&mut particles)?;
+/// }
+/// assert_eq!(step.steps(), 5);
+/// // The column has started to fall: the fluid moves, the walls do not.
+/// let moving = (0..particles.len())
+///     .filter(|&i| particles.kind[i] == ParticleKind::Fluid)
+///     .any(|i| particles.velocity[i].norm() > 0.0);
+/// assert!(moving);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub struct SemiImplicitStep<const D: usize, W, V, S, G, L, M = StaticWalls> {
     config: StepConfig<D>,
     weight: W,
