@@ -1105,9 +1105,13 @@ fn write_series_plot(
             ],
         },
     ];
-    // A panel without any finite point (the heat shares with the heat off) is left out.
+    // A panel without any finite point (the heat shares with the heat off) is left out, and so
+    // is the process panel of a weld-only scene (the shoulder depth is constant there).
+    let schedule = scene.motion.schedule;
+    let phased = schedule.has_plunge() || schedule.dwell > 0.0;
     let panels: Vec<Panel> = panels
         .into_iter()
+        .filter(|p| phased || !p.title.starts_with("process: "))
         .filter(|p| {
             p.series
                 .iter()
@@ -1115,11 +1119,12 @@ fn write_series_plot(
                 .any(|(x, y)| x.is_finite() && y.is_finite())
         })
         .collect();
+    // Each panel's title names its quantity and unit.
     line_panels(
         &out_dir.join("series.png"),
         &panels,
         "time (s)",
-        "see panel title",
+        "",
         Axes::Linear,
     )
 }

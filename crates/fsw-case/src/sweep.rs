@@ -500,13 +500,7 @@ impl SweepSummary {
                 ],
             },
         ];
-        line_panels(
-            &dir.join("sweep.png"),
-            &panels,
-            &self.key,
-            "see panel title",
-            Axes::Linear,
-        )
+        line_panels(&dir.join("sweep.png"), &panels, &self.key, "", Axes::Linear)
     }
 }
 

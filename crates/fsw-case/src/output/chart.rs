@@ -150,6 +150,7 @@ pub fn line_panels(
                         }
                     };
                     let (px, py) = (pad(x0, x1), pad(y0, y1));
+                    let decimals = tick_decimals(y1 - y0 + 2.0 * py);
                     let mut chart = builder
                         .build_cartesian_2d(x0 - px..x1 + px, y0 - py..y1 + py)
                         .map_err(draw_err(path))?;
@@ -157,7 +158,7 @@ pub fn line_panels(
                         .configure_mesh()
                         .x_desc(x_label)
                         .y_desc(y_label)
-                        .y_label_formatter(&|v| format!("{v:.4}"))
+                        .y_label_formatter(&|v| format!("{v:.*}", decimals, v = *v))
                         .draw()
                         .map_err(draw_err(path))?;
                     draw_series(&mut chart, panel, keep, path)?;
@@ -168,6 +169,15 @@ pub fn line_panels(
         Ok(())
     })();
     commit_temporary(&tmp, path, drawn)
+}
+
+/// Decimals of the tick labels of an axis spanning `span`: enough to tell ticks about a tenth
+/// of the span apart (0 for spans of 10 and more, 2 for a span of 0.5, at most 6).
+fn tick_decimals(span: f64) -> usize {
+    if !(span.is_finite() && span > 0.0) {
+        return 2;
+    }
+    (1.0 - span.log10().floor()).clamp(0.0, 6.0) as usize
 }
 
 /// Draws the lines, markers and legend of one panel on a chart of any `f64` axes.
@@ -211,6 +221,16 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tick_labels_carry_the_decimals_the_span_needs() {
+        assert_eq!(tick_decimals(120.0), 0);
+        assert_eq!(tick_decimals(12.0), 0);
+        assert_eq!(tick_decimals(3.0), 1);
+        assert_eq!(tick_decimals(0.9), 2);
+        assert_eq!(tick_decimals(1e-9), 6);
+        assert_eq!(tick_decimals(f64::NAN), 2);
+    }
 
     #[test]
     fn charts_render_and_empty_ones_are_errors() {
