@@ -215,14 +215,24 @@ impl<const D: usize> GradientScheme<D> for CorrectedGradient {
     }
 }
 
+/// Largest conditioning figure `||C||_F |tr M|` of a moment matrix `M` (with `C = M^-1`)
+/// for which the corrected gradient is used. The figure does not depend on the number of
+/// neighbours, only on the shape of the neighbourhood: about 2.8 in 2-D and 5.2 in 3-D for a
+/// full or half-space lattice support, below 10 at lattice edges and corners. A larger one means
+/// a degenerate neighbourhood (a particle with a few, nearly coplanar neighbours), where `C`
+/// would amplify the velocity differences: in the FSW Model 1 run a top-surface particle with
+/// three neighbours got a one-step strain rate of 3.4e5 1/s (against about 300 1/s around it),
+/// and its plastic heat raised it by 1 270 K in one step. Such rows keep the standard stencil.
+pub const MAX_CORRECTION_CONDITION: f64 = 100.0;
+
 /// The inverse `C_i` of a moment matrix, or `None` where it is singular or too ill-conditioned
-/// (`||C|| |tr M| >= 1e8`: a one-sided or isolated neighbourhood), where the standard stencil
-/// is kept.
+/// (`||C|| |tr M| >= MAX_CORRECTION_CONDITION`: a degenerate neighbourhood), where the
+/// standard stencil is kept.
 #[inline]
 fn correction<const D: usize>(moment: &SMatrix<f64, D, D>) -> Option<SMatrix<f64, D, D>> {
     let scale = moment.trace().abs();
     let inv = moment.try_inverse()?;
-    (scale > 0.0 && inv.norm() * scale < 1e8).then_some(inv)
+    (scale > 0.0 && inv.norm() * scale < MAX_CORRECTION_CONDITION).then_some(inv)
 }
 
 /// Least-squares gradient (LSMPS type A, Tamai & Koshizuka 2014) with monomials up to second

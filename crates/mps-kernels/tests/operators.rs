@@ -416,3 +416,43 @@ fn periodic_operators_have_no_edge() {
         assert_eq!(ctx.displacement(i, i), nalgebra::Vector2::zeros());
     }
 }
+
+/// A particle with three nearly coplanar neighbours (a fragment at a free surface): the
+/// corrected gradient would divide by the moment matrix's tiny out-of-plane eigenvalue and turn
+/// a difference of 0.1 into a normal derivative of about 10; the degenerate row keeps the
+/// standard stencil instead (`MAX_CORRECTION_CONDITION`). This is the mechanism of the
+/// one-step strain-rate burst (3.4e5 1/s) behind the temperature spikes of the FSW runs.
+#[test]
+fn degenerate_neighbourhoods_keep_the_standard_gradient() {
+    let pos = vec![
+        SVector::<f64, 3>::new(0.0, 0.0, 0.0),
+        SVector::<f64, 3>::new(0.65, 0.0, 0.0),
+        SVector::<f64, 3>::new(0.0, 0.7, 0.0),
+        SVector::<f64, 3>::new(0.5, 0.5, 0.01),
+    ];
+    let re = 2.1;
+    let s = Setup::new(pos, re);
+    let ctx = s.ctx(InverseDistance, re);
+    let phi = [0.0, 0.0, 0.0, 0.1];
+    let corrected = grad(&ctx, &CorrectedGradient, &phi);
+    let standard = grad(&ctx, &StandardGradient, &phi);
+    assert!(
+        corrected[0].norm() < 1.0,
+        "corrected gradient amplified: {:?}",
+        corrected[0]
+    );
+    assert!((corrected[0] - standard[0]).norm() < 1e-12);
+    // A full neighbourhood keeps the correction: exact for a linear field.
+    let side = 7;
+    let s = Setup::new(lattice::<3>(side, 0.1, 3), re);
+    let ctx = s.ctx(InverseDistance, re);
+    let phi: Vec<f64> = s
+        .pos
+        .iter()
+        .map(|x| 2.0 * x[0] - x[1] + 0.5 * x[2])
+        .collect();
+    let g = grad(&ctx, &CorrectedGradient, &phi);
+    for i in s.interior(side, 2.5) {
+        assert!((g[i] - SVector::<f64, 3>::new(2.0, -1.0, 0.5)).norm() < 1e-9);
+    }
+}

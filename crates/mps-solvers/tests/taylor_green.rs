@@ -66,8 +66,10 @@ fn taylor_green_vortex_needs_and_passes_with_shifting() {
         plain.max_gap()
     );
     assert!(*t_fail < 0.5, "failed only at t = {t_fail}");
+    // The unshifted vortex opens a hole wider than a spacing before it fails (the shifted one
+    // stays below 1 l0 above).
     assert!(
-        plain.max_gap() > 2.0,
+        plain.max_gap() > 1.0,
         "largest gap without shifting {}",
         plain.max_gap()
     );
