@@ -217,8 +217,9 @@ impl<const D: usize> GradientScheme<D> for CorrectedGradient {
 
 /// Largest conditioning figure `||C||_F |tr M|` of a moment matrix `M` (with `C = M^-1`)
 /// for which the corrected gradient is used. The figure does not depend on the number of
-/// neighbours, only on the shape of the neighbourhood: about 2.8 in 2-D and 5.2 in 3-D for a
-/// full or half-space lattice support, below 10 at lattice edges and corners. A larger one means
+/// neighbours, only on the shape of the neighbourhood: `D^1.5` (2.8 in 2-D, 5.2 in 3-D) for any
+/// support whose moment matrix is isotropic (a full or half-space lattice neighbourhood). A
+/// much larger one means
 /// a degenerate neighbourhood (a particle with a few, nearly coplanar neighbours), where `C`
 /// would amplify the velocity differences: in the FSW Model 1 run a top-surface particle with
 /// three neighbours got a one-step strain rate of 3.4e5 1/s (against about 300 1/s around it),
