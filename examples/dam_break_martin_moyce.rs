@@ -13,10 +13,12 @@
 //! IC(0)-PCG at relative tolerance 1e-3 (env `PPE_RTOL`), radii 3.1 / 2.1 / 3.1 l0,
 //! `dt = 1e-3 s * l0 / 0.025 m`.
 
-use mps_fsw::mps_kernels::{InverseDistance, MinimumValue, StandardGradient};
+#[path = "common/dam_break.rs"]
+mod dam_break;
+
+use dam_break::{mps_basic_dt, mps_basic_step};
 use mps_fsw::mps_solvers::linear::{Pcg, SolverSettings};
 use mps_fsw::mps_solvers::*;
-use nalgebra::Vector2;
 
 /// Martin & Moyce (1952) Table 2, n^2 = 2 (via `data/martin_moyce_1952_n2_2_front.csv`):
 /// `(T, Z)`; the first row is the initial condition.
@@ -60,23 +62,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let g = 9.81;
     let tank = (4.4 * n_a as f64).round() as usize;
     let mut p = Particles::<2>::tank(l0, [tank, 3 * n_a], [n_a, 2 * n_a], 2, 2)?;
-    let dt = 1e-3 * l0 / 0.025;
-    let mut cfg = StepConfig::new(
+    let dt = mps_basic_dt(l0);
+    let mut step = mps_basic_step(
         l0,
-        1000.0,
-        Vector2::new(0.0, -g),
-        TimeStepControl::Fixed(dt),
-    );
-    cfg.pressure.compressibility = 0.45e-9;
-    cfg.regularisation = ParticleRegularisation::Collision(Collision::default());
-    let mut step = SemiImplicitStep::new(
-        cfg,
-        InverseDistance,
-        ExplicitViscosity::uniform(p.len(), 1000.0 * 1e-6),
-        NumberDensitySource { relaxation: 0.2 },
-        MinimumValue(StandardGradient),
+        p.len(),
         Pcg::ic0(SolverSettings::with_relative_tolerance(rtol)),
-        StaticWalls,
     )?;
     let t_scale = (2.0 * g / a).sqrt();
     let front = |p: &Particles<2>| {
