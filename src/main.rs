@@ -25,8 +25,8 @@ use mps_fsw::fsw_case::checkpoint::CHECKPOINT_FILE;
 use mps_fsw::fsw_case::rundir;
 use mps_fsw::fsw_case::sweep::{build_sweep, parse_set, run_sweep};
 use mps_fsw::fsw_case::{
-    check_resources, check_resume, resume_run, run_scene_with, Progress, RunError, RunOptions,
-    RunStatus, SceneConfig, ValidatedScene,
+    check_resources, check_resume, resume_run, run_scene_with, Progress, RunOptions, RunStatus,
+    SceneConfig, ValidatedScene,
 };
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -338,10 +338,7 @@ fn main() -> ExitCode {
             if let Some(h) = e.hint() {
                 eprintln!("hint: {h}");
             }
-            if matches!(
-                e,
-                RunError::Step { .. } | RunError::Heat { .. } | RunError::BlowUp { .. }
-            ) {
+            if e.is_step_failure() {
                 eprintln!(
                     "the state before the failing step is in {} ({CHECKPOINT_FILE}, before_failure.vtu)",
                     out.display()

@@ -2,7 +2,8 @@
 //! in their own terms (a matrix row, a particle, a stability number); [`RunError::hint`]
 //! translates that into the scene file's keys.
 
-use crate::simulation::RunError;
+use crate::simulation::SimError;
+use crate::RunError;
 use mps_solvers::heat::HeatError;
 use mps_solvers::linear::SolverError;
 use mps_solvers::StepError;
@@ -14,9 +15,20 @@ impl RunError {
     /// `None` for errors that already say so, such as a refused scene value).
     pub fn hint(&self) -> Option<&'static str> {
         match self {
-            RunError::Step { source, .. } => Some(step_hint(source)),
-            RunError::Heat { source, .. } => Some(heat_hint(source)),
-            RunError::BlowUp { field, .. } => Some(match *field {
+            RunError::Sim(e) => e.hint(),
+            _ => None,
+        }
+    }
+}
+
+impl SimError {
+    /// What to change in the scene file, naming its key, for failures of the step (and
+    /// `None` for errors that already say so, such as a refused scene value).
+    pub fn hint(&self) -> Option<&'static str> {
+        match self {
+            SimError::Step { source, .. } => Some(step_hint(source)),
+            SimError::Heat { source, .. } => Some(heat_hint(source)),
+            SimError::BlowUp { field, .. } => Some(match *field {
                 "temperature" => "reduce time.dt_s, or choose physics.heat_scheme = \"backward_euler\"; check physics.air_h_w_m2k and physics.backing_h_w_m2k",
                 "viscosity" => "reduce time.dt_s; check physics.ambient_k (the viscosity law needs a temperature between room temperature and the solidus)",
                 _ => DT,
@@ -83,7 +95,7 @@ mod tests {
 
     #[test]
     fn step_failures_name_a_scene_key() {
-        let e = RunError::Heat {
+        let e = RunError::Sim(SimError::Heat {
             time: 0.0,
             source: HeatError::StabilityLimit {
                 limit: 1.0,
@@ -91,9 +103,9 @@ mod tests {
                 max: 1e-4,
                 hint: "",
             },
-        };
+        });
         assert!(e.hint().unwrap().contains("time.dt_s"));
-        let e = RunError::Step {
+        let e = SimError::Step {
             time: 0.0,
             source: StepError::Runaway {
                 step: 3,
@@ -103,7 +115,7 @@ mod tests {
             },
         };
         assert!(e.hint().unwrap().contains("time.dt_s"));
-        let e = RunError::BlowUp {
+        let e = SimError::BlowUp {
             step: 1,
             time: 0.0,
             field: "temperature",

@@ -38,20 +38,20 @@ pub use config::{AnyProbe, SceneConfig, SceneError, SceneKind, ValidatedScene};
 pub use contact::ContactModel;
 pub use error::FswError;
 pub use limits::{check_resources, ResourceEstimate};
-pub use material::{SceneMaterials, ThermalLaw};
+pub use material::{FswMaterials, SceneMaterials, ThermalLaw};
 pub use motion::{ThreadDirection, ToolMotion};
 pub use probes::ProbeSpec;
 pub use process::{Phase, ProcessSchedule};
 pub use run::{
     check_resume, plan_view_simulation, resume_run, run_scene, run_scene_with, volume_simulation,
-    Progress, RunOptions, RunStatus, RunSummary,
+    Progress, RunError, RunOptions, RunStatus, RunSummary,
 };
 pub use scene::{
     build_plan_view, build_scene, joint_side, JointSide, ParticleRole, PlateSpec, Scene,
 };
 pub use simulation::{
-    Disc, EnergyTotals, FswMaterials, FswPhysics, FswPressureSource, FswSimulation,
-    FswStageSeconds, FswStepReport, HeatSplit, NonFiniteValue, RunError, SimulationState,
-    SolverChoice, SurfaceDistance, ToolKinematics, ToolLoads,
+    Disc, EnergyTotals, FswPhysics, FswPressureSource, FswSimulation, FswStageSeconds,
+    FswStepReport, HeatSplit, NonFiniteValue, SimError, SimulationState, SolverChoice,
+    SurfaceDistance, ToolKinematics, ToolLoads,
 };
 pub use tool::{ConicalProbe, CylindricalProbe, FlatShoulder, Tool, ToolPart, ToolShape};

@@ -28,7 +28,7 @@
 //! [`materials::PlasticViscosity`] (temperature cap at 0.97 of the solidus).
 
 use crate::error::{short, FswError};
-use crate::simulation::FswMaterials;
+use materials::ViscosityModel;
 use materials::{
     ConstantThermal, HeatGeneration, SellarsTegart, TabulatedThermal, ThermalProperties, Workpiece,
 };
@@ -500,6 +500,56 @@ pub fn resolve(
         tool_thermal: ThermalLaw::Constant(tool_thermal),
         heat_generation,
     })
+}
+
+/// Materials of an FSW run: the workpiece's viscosity law and density, the thermal properties
+/// of workpiece and tool (constant, evaluated at the ambient temperature) and the fraction of
+/// plastic work turned into heat.
+pub struct FswMaterials {
+    /// Dynamic viscosity law `eta(epsdot, T)`, Pa s.
+    pub viscosity: Box<dyn ViscosityModel + Send + Sync>,
+    /// Workpiece density, kg/m^3.
+    pub density: f64,
+    /// Workpiece conductivity (W/(m K)) and volumetric heat capacity (J/(m^3 K)).
+    pub workpiece_thermal: (f64, f64),
+    /// Tool conductivity (W/(m K)) and volumetric heat capacity (J/(m^3 K)).
+    pub tool_thermal: (f64, f64),
+    /// Plastic heat `Q = beta sigma epsdot`.
+    pub heat_generation: HeatGeneration,
+}
+
+impl std::fmt::Debug for FswMaterials {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("FswMaterials")
+            .field("density", &self.density)
+            .field("workpiece_thermal", &self.workpiece_thermal)
+            .field("tool_thermal", &self.tool_thermal)
+            .field("heat_generation", &self.heat_generation)
+            .finish_non_exhaustive()
+    }
+}
+
+impl FswMaterials {
+    /// The paper's materials (paper Tables 1-2; docs/materials.md): A1100 with the Sellars–Tegart viscosity and its
+    /// documented regularisation, the paper's tool, `beta = 0.9`; properties at `ambient` (K).
+    pub fn paper(ambient: f64) -> Self {
+        use materials::ThermalProperties;
+        let al = materials::presets::a1100();
+        let tool = materials::presets::paper_tool();
+        Self {
+            viscosity: Box::new(al.plastic_viscosity()),
+            density: al.thermal().density(ambient),
+            workpiece_thermal: (
+                al.thermal().conductivity(ambient),
+                al.thermal().volumetric_heat_capacity(ambient),
+            ),
+            tool_thermal: (
+                tool.thermal().conductivity(ambient),
+                tool.thermal().volumetric_heat_capacity(ambient),
+            ),
+            heat_generation: HeatGeneration::default(),
+        }
+    }
 }
 
 #[cfg(test)]

@@ -18,7 +18,7 @@ use crate::output::{
     render_section, ColourMap, OutputError, SectionImage, SectionPlane, TimeSeries,
 };
 use crate::probes::{interpolate, ProbeSpec};
-use crate::run::{PROBES_FILE, PROBES_PLOT, TRACER_PATHS};
+use crate::rundir::{PROBES_FILE, PROBES_PLOT, TRACER_PATHS};
 use crate::scene::{joint_side, JointSide, ParticleRole};
 use crate::simulation::{lift, FswSimulation};
 use crate::tool::ToolShape;

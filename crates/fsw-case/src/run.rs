@@ -32,6 +32,7 @@
 use crate::checkpoint::{Checkpoint, DriverState, CHECKPOINT_FILE};
 use crate::config::{SceneConfig, SceneKind, ValidatedScene};
 use crate::diagnostics::{DiagnosticProbe, DiagnosticSummary, DIAGNOSTIC_COLUMNS};
+use crate::error::FswError;
 use crate::limits::check_resources;
 use crate::observers::Observers;
 use crate::output::chart::{line_panels, Axes, Panel, Series};
@@ -42,13 +43,51 @@ use crate::output::{
 use crate::process::Phase;
 use crate::rundir::{self, FAILURE_FRAME, SCENE_FILE, SUMMARY_FILE};
 use crate::scene::{build_plan_view, build_scene, ParticleRole};
-use crate::simulation::{lift, Disc, FswSimulation, HeatSplit, RunError, SimulationState};
+use crate::simulation::{lift, Disc, FswSimulation, HeatSplit, SimError, SimulationState};
 use crate::tool::{Tool, ToolShape};
 use nalgebra::Vector3;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
+
+/// Failures of an FSW run: the simulation's own ([`SimError`]) and those of the run around it
+/// (scene file, outputs, checkpoints, run directory).
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The simulation failed (set-up, MPS step, heat step, blow-up).
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// A scene file is invalid.
+    #[error(transparent)]
+    Scene(#[from] crate::config::SceneError),
+    /// Writing an output failed.
+    #[error(transparent)]
+    Output(#[from] crate::output::OutputError),
+    /// A checkpoint could not be written, read or used.
+    #[error(transparent)]
+    Checkpoint(#[from] crate::checkpoint::CheckpointError),
+    /// The run directory cannot be used as asked.
+    #[error(transparent)]
+    Directory(#[from] crate::rundir::DirectoryError),
+}
+
+impl From<FswError> for RunError {
+    fn from(e: FswError) -> Self {
+        Self::Sim(SimError::Setup(e))
+    }
+}
+
+impl RunError {
+    /// Whether a step of the simulation failed (the MPS step, the heat step or a blow-up), so
+    /// that the state before it is worth keeping.
+    pub fn is_step_failure(&self) -> bool {
+        matches!(
+            self,
+            RunError::Sim(SimError::Step { .. } | SimError::Heat { .. } | SimError::BlowUp { .. })
+        )
+    }
+}
 
 /// Columns of `series.csv` (SI units; 2-D figures are per metre of depth). `phase` is the
 /// process phase ([`Phase::code`]: 0 plunge, 1 dwell, 2 weld); `shoulder_depth_m` the depth of
@@ -86,13 +125,7 @@ pub const SERIES_COLUMNS: [&str; 28] = [
     "step_seconds",
 ];
 
-/// Files of a run directory besides the frames, the series and the pictures of the last
-/// state: the thermocouple series and plot, the tracer-path picture.
-pub const PROBES_FILE: &str = "probes.csv";
-/// The thermocouple plot.
-pub const PROBES_PLOT: &str = "probes.png";
-/// The tracer-path picture (written at the end).
-pub const TRACER_PATHS: &str = "tracer_paths.png";
+pub use crate::rundir::{PROBES_FILE, PROBES_PLOT, TRACER_PATHS};
 
 /// Wall-clock seconds between checkpoints when [`RunOptions::checkpoint_every`] is not given.
 pub const DEFAULT_CHECKPOINT_SECONDS: f64 = 300.0;
@@ -330,10 +363,10 @@ pub fn run_scene(
 /// ([`check_resources`]) and the directory is checked ([`rundir::check_new`]).
 ///
 /// # Errors
-/// [`RunError::Setup`] for a scene beyond the limits, [`RunError::Directory`] for a directory
+/// [`SimError::Setup`] for a scene beyond the limits, [`RunError::Directory`] for a directory
 /// holding another run (without [`RunOptions::overwrite`]) or an empty path,
 /// [`RunError::Output`] / [`RunError::Checkpoint`] when a file cannot be written,
-/// [`RunError::Step`] / [`RunError::Heat`] / [`RunError::BlowUp`] when a step fails (the
+/// [`SimError::Step`] / [`SimError::Heat`] / [`SimError::BlowUp`] (in [`RunError::Sim`]) when a step fails (the
 /// directory's summary then says so, and the state before the step is kept as a checkpoint).
 pub fn run_scene_with(
     scene: &ValidatedScene,
@@ -376,14 +409,11 @@ pub fn resume_run(
 ///
 /// # Errors
 /// [`RunError::Directory`] when `dir` holds no resumable run (no checkpoint; a finished run),
-/// [`RunError::Scene`] for a missing or invalid `scene.toml`, [`RunError::Setup`] for a scene
+/// [`RunError::Scene`] for a missing or invalid `scene.toml`, [`SimError::Setup`] for a scene
 /// beyond the limits ([`check_resources`]), [`RunError::Checkpoint`] for a checkpoint of
 /// another scene or version, or a damaged one.
 pub fn check_resume(dir: &Path, max_particles: Option<u64>) -> Result<ValidatedScene, RunError> {
-    let fail = |reason: String| RunError::Directory {
-        path: dir.display().to_string(),
-        reason,
-    };
+    let fail = |reason: String| RunError::from(crate::rundir::DirectoryError::new(dir, reason));
     if !dir.is_dir() {
         return Err(fail(
             "no such directory: give the --out directory of the run to resume".into(),
@@ -443,7 +473,7 @@ fn start(
 /// temperature), with the scene's materials and contact condition.
 ///
 /// # Errors
-/// [`RunError::Setup`] when the scene cannot be built, [`RunError::Step`] / [`RunError::Heat`]
+/// [`SimError::Setup`] when the scene cannot be built, [`SimError::Step`] / [`SimError::Heat`]
 /// when the solvers refuse their parameters.
 pub fn volume_simulation(scene: &ValidatedScene) -> Result<FswSimulation<3>, RunError> {
     let support = scene.tool.shoulder.radius() + scene.plate.thickness;
@@ -619,11 +649,7 @@ impl<'a, const D: usize> Driver<'a, D> {
         {
             Ok(summary) => Ok(summary),
             Err(e) => {
-                let numeric = matches!(
-                    e,
-                    RunError::Step { .. } | RunError::Heat { .. } | RunError::BlowUp { .. }
-                );
-                let kept = numeric && self.keep_state_before(&before).is_ok();
+                let kept = e.is_step_failure() && self.keep_state_before(&before).is_ok();
                 self.write_failure(&e, kept);
                 Err(e)
             }
@@ -650,12 +676,13 @@ impl<'a, const D: usize> Driver<'a, D> {
             let t0 = self.sim.time();
             let r = self.sim.step()?;
             if let Some(bad) = self.sim.find_non_finite() {
-                return Err(RunError::BlowUp {
+                return Err(SimError::BlowUp {
                     step: s,
                     time: t0,
                     field: bad.field,
                     particle: bad.particle,
-                });
+                }
+                .into());
             }
             let visc_it: usize = r.mps.viscous.iterations.iter().sum();
             let t = &mut self.tally;

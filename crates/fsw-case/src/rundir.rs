@@ -3,8 +3,35 @@
 //! are removed first); stale temporaries of interrupted atomic writes (`.name.tmp.ext`) are
 //! removed at every start; a resumed run drops the frames written after its checkpoint.
 
-use crate::simulation::RunError;
 use std::path::Path;
+
+/// A run directory that cannot be used as asked (another run in it, cannot be listed or
+/// cleaned, nothing to resume).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("run directory {path}: {reason}")]
+pub struct DirectoryError {
+    /// The directory.
+    pub path: String,
+    /// What is wrong and what to do.
+    pub reason: String,
+}
+
+impl DirectoryError {
+    /// The error for `dir` with `reason`.
+    pub fn new(dir: &Path, reason: impl Into<String>) -> Self {
+        Self {
+            path: dir.display().to_string(),
+            reason: reason.into(),
+        }
+    }
+}
+
+/// The thermocouple series of a run (`[[probe]]` entries).
+pub const PROBES_FILE: &str = "probes.csv";
+/// The plot of [`PROBES_FILE`].
+pub const PROBES_PLOT: &str = "probes.png";
+/// The tracer paths picture written at the end of a run.
+pub const TRACER_PATHS: &str = "tracer_paths.png";
 
 /// The scene file as the run read it, kept in its directory for `mps-fsw resume`.
 pub const SCENE_FILE: &str = "scene.toml";
@@ -20,9 +47,9 @@ const RUN_FILES: [&str; 12] = [
     "series.png",
     "temperature.png",
     "speed.png",
-    crate::run::PROBES_FILE,
-    crate::run::PROBES_PLOT,
-    crate::run::TRACER_PATHS,
+    PROBES_FILE,
+    PROBES_PLOT,
+    TRACER_PATHS,
     SUMMARY_FILE,
     crate::checkpoint::CHECKPOINT_FILE,
     SCENE_FILE,
@@ -69,19 +96,16 @@ pub fn is_run_file(name: &str) -> bool {
     output_step(name).is_some() || RUN_FILES.contains(&name) || is_temporary(name)
 }
 
-fn dir_error(dir: &Path, reason: impl Into<String>) -> RunError {
-    RunError::Directory {
-        path: dir.display().to_string(),
-        reason: reason.into(),
-    }
+fn dir_error(dir: &Path, reason: impl Into<String>) -> DirectoryError {
+    DirectoryError::new(dir, reason)
 }
 
-fn io_error(dir: &Path, what: &str, e: std::io::Error) -> RunError {
+fn io_error(dir: &Path, what: &str, e: std::io::Error) -> DirectoryError {
     dir_error(dir, format!("{what}: {e}"))
 }
 
 /// The names of the run files in `dir` (empty when `dir` does not exist), sorted.
-pub fn run_files(dir: &Path) -> Result<Vec<String>, RunError> {
+pub fn run_files(dir: &Path) -> Result<Vec<String>, DirectoryError> {
     let entries = match std::fs::read_dir(dir) {
         Ok(e) => e,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
@@ -101,7 +125,7 @@ pub fn run_files(dir: &Path) -> Result<Vec<String>, RunError> {
 
 /// Checks that `dir` can take a new run, without touching it: refuses an empty path, a path
 /// that is not a directory, and a directory holding another run's files unless `overwrite`.
-pub fn check_new(dir: &Path, overwrite: bool) -> Result<(), RunError> {
+pub fn check_new(dir: &Path, overwrite: bool) -> Result<(), DirectoryError> {
     if dir.as_os_str().is_empty() {
         return Err(dir_error(
             dir,
@@ -140,7 +164,7 @@ pub fn check_new(dir: &Path, overwrite: bool) -> Result<(), RunError> {
 
 /// Prepares `dir` for a new run ([`check_new`] first): removes the earlier run's files when
 /// `overwrite`, removes stale temporaries, creates the directory.
-pub fn prepare_new(dir: &Path, overwrite: bool) -> Result<(), RunError> {
+pub fn prepare_new(dir: &Path, overwrite: bool) -> Result<(), DirectoryError> {
     check_new(dir, overwrite)?;
     for name in run_files(dir)? {
         std::fs::remove_file(dir.join(&name))
@@ -150,7 +174,7 @@ pub fn prepare_new(dir: &Path, overwrite: bool) -> Result<(), RunError> {
 }
 
 /// Removes stale temporaries of interrupted atomic writes; returns how many.
-pub fn clean_temporaries(dir: &Path) -> Result<usize, RunError> {
+pub fn clean_temporaries(dir: &Path) -> Result<usize, DirectoryError> {
     let stale: Vec<String> = run_files(dir)?
         .into_iter()
         .filter(|n| is_temporary(n))
@@ -165,7 +189,7 @@ pub fn clean_temporaries(dir: &Path) -> Result<usize, RunError> {
 /// Removes the frames and step pictures of steps after `step` (written after the checkpoint a
 /// run resumes from; the resumed run writes them again, bitwise the same) and files that
 /// describe an ended session (summary, failure frame).
-pub fn prepare_resume(dir: &Path, step: u64) -> Result<(), RunError> {
+pub fn prepare_resume(dir: &Path, step: u64) -> Result<(), DirectoryError> {
     clean_temporaries(dir)?;
     for name in run_files(dir)? {
         let stale = output_step(&name).is_some_and(|s| s > step)

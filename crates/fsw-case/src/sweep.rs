@@ -21,9 +21,9 @@ use crate::config::{SceneConfig, SceneError, ValidatedScene};
 use crate::limits::check_resources;
 use crate::output::chart::{line_panels, Axes, Panel, Series};
 use crate::output::{write_atomic, OutputError};
+use crate::run::RunError;
 use crate::run::{run_scene_with, Progress, RunOptions, RunStatus, RunSummary};
 use crate::rundir;
-use crate::simulation::RunError;
 use std::path::{Path, PathBuf};
 
 /// Columns of `sweep.csv` after the swept value's column (named by its key).
@@ -525,9 +525,8 @@ pub fn run_sweep(
     for p in &sweep.points {
         rundir::check_new(&out_dir.join(&p.dir_name), options.overwrite)?;
     }
-    std::fs::create_dir_all(out_dir).map_err(|e| RunError::Directory {
-        path: out_dir.display().to_string(),
-        reason: format!("cannot create it: {e}"),
+    std::fs::create_dir_all(out_dir).map_err(|e| {
+        crate::rundir::DirectoryError::new(out_dir, format!("cannot create it: {e}"))
     })?;
     let mut summary = SweepSummary {
         key: sweep.key.clone(),

@@ -52,7 +52,7 @@ pub use regularisation::{
 };
 pub use step::{
     set_wall_velocities, DivergenceScheme, SemiImplicitStep, StageSeconds, StaticWalls, StepConfig,
-    StepReport, TimeStepControl, WallMotion, WallVelocity,
+    StepContexts, StepReport, TimeStepControl, WallMotion, WallVelocity,
 };
 pub use surface::{SecondaryCriterion, SurfaceDetection};
 pub use viscous::{

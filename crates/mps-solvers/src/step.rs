@@ -307,6 +307,18 @@ pub struct StepReport {
     pub stages: StageSeconds,
 }
 
+/// The operator contexts of a step's three effective radii at one set of positions, sharing
+/// one neighbour list ([`SemiImplicitStep::contexts`]).
+#[derive(Debug, Clone, Copy)]
+pub struct StepContexts<'a, const D: usize, W: WeightFunction> {
+    /// The number-density radius `r_e,n` with its lattice constants.
+    pub density: OperatorContext<'a, D, W>,
+    /// The gradient radius `r_e,grad` with its lattice constants.
+    pub gradient: OperatorContext<'a, D, W>,
+    /// The Laplacian radius `r_e,lap` with its lattice constants.
+    pub laplacian: OperatorContext<'a, D, W>,
+}
+
 /// The semi-implicit MPS step, generic over the weight `W`, viscous term `V`, pressure source `S`,
 /// gradient scheme `G`, linear solver `L` and wall motion `M`. Keeps the neighbour list, the PPE
 /// buffers and the time between calls.
@@ -458,6 +470,25 @@ where
     /// share it, with [`OperatorContext::with_current_distances`].
     pub fn neighbor_list(&mut self, pos: &[SVector<f64, D>]) -> Result<&NeighborList, StepError> {
         Ok(self.neighbors.current(pos)?)
+    }
+
+    /// The operator contexts of the step's three effective radii at `pos`, on the step's
+    /// neighbour list ([`neighbor_list`](Self::neighbor_list)) with its stored distances: what
+    /// an operator evaluated after a step (strain rate, heat, loads, diagnostics) uses, named
+    /// by radius rather than by position in [`lattice_constants`](Self::lattice_constants).
+    pub fn contexts<'s>(
+        &'s mut self,
+        pos: &'s [SVector<f64, D>],
+    ) -> Result<StepContexts<'s, D, W>, StepError> {
+        let (w, cfg) = (self.weight, &self.config);
+        let (re_n, re_g, re_l) = (cfg.r_e_density, cfg.r_e_gradient, cfg.r_e_laplacian);
+        let (c_n, c_g, c_l) = (self.c_density, self.c_gradient, self.c_laplacian);
+        let list = self.neighbors.current(pos)?;
+        Ok(StepContexts {
+            density: OperatorContext::with_current_distances(pos, list, w, re_n, c_n)?,
+            gradient: OperatorContext::with_current_distances(pos, list, w, re_g, c_g)?,
+            laplacian: OperatorContext::with_current_distances(pos, list, w, re_l, c_l)?,
+        })
     }
 
     /// The Verlet neighbour list (radius `max(r_e) + skin`, distances of its last build) and the

@@ -15,7 +15,7 @@
 //! buffers, the dissipation shares) is rebuilt from the scene or
 //! recomputed within every step before it is read.
 
-use super::{EnergyTotals, FswSimulation, HeatSplit, RunError};
+use super::{EnergyTotals, FswSimulation, HeatSplit, SimError};
 use crate::error::FswError;
 use mps_solvers::Particles;
 use nalgebra::{SMatrix, SVector};
@@ -100,9 +100,9 @@ impl<const D: usize> FswSimulation<D> {
     /// bitwise those the saved simulation would have taken.
     ///
     /// # Errors
-    /// [`RunError::Setup`] when the state has another particle count or other particle kinds
-    /// (it belongs to another scene); [`RunError::Step`] for a non-finite time or reference.
-    pub fn restore_state(&mut self, state: &SimulationState<D>) -> Result<(), RunError> {
+    /// [`SimError::Setup`] when the state has another particle count or other particle kinds
+    /// (it belongs to another scene); [`SimError::Step`] for a non-finite time or reference.
+    pub fn restore_state(&mut self, state: &SimulationState<D>) -> Result<(), SimError> {
         let n = self.particles.len();
         let s = &state.particles;
         let lengths = [
@@ -136,7 +136,7 @@ impl<const D: usize> FswSimulation<D> {
         }
         self.step
             .restore(state.time, state.steps, &state.neighbor_reference)
-            .map_err(|source| RunError::Step {
+            .map_err(|source| SimError::Step {
                 time: state.time,
                 source,
             })?;

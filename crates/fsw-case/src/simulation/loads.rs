@@ -1,0 +1,186 @@
+//! What the tool exerts on the workpiece (force, torque, power) and the energy ledger of a run.
+
+use super::{lift, FswSimulation};
+use mps_kernels::{
+    GradientScheme, LaplacianScheme, MinimumValue, StandardGradient, VariableCoefficientLaplacian,
+};
+use mps_solvers::{ParticleKind, StepError};
+use nalgebra::Vector3;
+use rayon::prelude::*;
+
+/// Loads the tool exerts on the workpiece, evaluated two ways (`V = l0^D`; 2-D figures are per
+/// metre of depth).
+///
+/// **Stress-based** ([`force`](Self::force), [`torque`](Self::torque), [`power`](Self::power)):
+/// the traction `-sigma nu` on the workpiece's boundary with the tool (`sigma = -P I + 2 eta D`,
+/// `nu` the tool's outward normal), written as a volume average over the shell `0 < d < delta` of workpiece
+/// particles at distance `d` from the tool (weak form with the test function
+/// `phi = 1 - d / delta`, exact for steady Stokes flow, `delta = 2 l0`):
+///
+/// ```text
+/// F = -(1/delta) sum_shell V sigma_i nu_i,   M = -(1/delta) sum_shell V (a x (x_i - o)) . sigma_i nu_i,
+/// P_mech = -(1/delta) sum_shell V u_rigid(x_i) . sigma_i nu_i
+/// ```
+///
+/// (inertia, `Re << 1` in FSW, and the thread's share of the power are left out).
+///
+/// **Pair-based** ([`pair_force`](Self::pair_force), [`pair_torque`](Self::pair_torque),
+/// [`pair_power`](Self::pair_power)): the sum of the step's own pair terms between workpiece
+/// particles `i` and tool particles `j`,
+/// `f_ij = V [a_ij (u_j - u_i) - g_ij (P_j - P^_i)]` (`a_ij` the viscous Laplacian
+/// coefficients, `g_ij` the pressure-gradient weights), torque `a . sum (x_j - o) x f_ij`, power
+/// `sum f_ij . u_j`. The vector MPS Laplacian does not conserve angular momentum (a rigidly
+/// rotating neighbourhood exerts pair forces `a_ij omega a x r_ij` on each particle that cancel
+/// as forces but not as torques), so this torque misses a large part of the transmitted one in
+/// a rotating flow: `docs/fsw.md` measures both against circular Couette flow.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ToolLoads {
+    /// Force on the workpiece from the surface traction (N; N/m in 2-D), world frame.
+    pub force: Vector3<f64>,
+    /// Torque about the tool axis on the workpiece from the surface traction (N m; N in 2-D):
+    /// what the spindle supplies.
+    pub torque: f64,
+    /// Mechanical power of the rigid tool motion against the traction (W; W/m in 2-D).
+    pub power: f64,
+    /// Force from the step's pair terms (N; N/m in 2-D).
+    pub pair_force: Vector3<f64>,
+    /// Torque from the step's pair terms (N m; N in 2-D).
+    pub pair_torque: f64,
+    /// Power `sum f_ij . u_j` of the step's pair terms (W; W/m in 2-D).
+    pub pair_power: f64,
+}
+
+/// Time integrals of the energy flows since the start (J; J/m in 2-D).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct EnergyTotals {
+    /// Mechanical work of the tool on the workpiece.
+    pub mechanical_work: f64,
+    /// Viscous dissipation.
+    pub dissipation: f64,
+    /// Plastic heat released.
+    pub plastic_heat: f64,
+    /// Heat conducted into the tool.
+    pub heat_into_tool: f64,
+    /// Heat lost to air (and backing plate).
+    pub heat_to_air: f64,
+}
+
+/// Thickness of the shell of the stress-based tool loads, in `l0`.
+const SHELL_LAYERS: f64 = 2.0;
+
+impl<const D: usize> FswSimulation<D> {
+    /// The dissipation share `s_i` of every particle: 1 for workpiece particles, 1/2 for wall
+    /// particles within `1.5 l0` of a workpiece particle (the first wall layer), 0 otherwise.
+    pub(super) fn update_dissipation_share(&mut self) -> Result<(), StepError> {
+        let limit2 = (1.5 * self.l0).powi(2);
+        let list = self.step.neighbor_list(&self.particles.position)?;
+        let p = &self.particles;
+        self.share.par_iter_mut().enumerate().for_each(|(i, s)| {
+            *s = if p.kind[i] == ParticleKind::Fluid {
+                1.0
+            } else if list.neighbors(i).iter().any(|&j| {
+                let j = j as usize;
+                p.kind[j] == ParticleKind::Fluid
+                    && (p.position[j] - p.position[i]).norm_squared() < limit2
+            }) {
+                0.5
+            } else {
+                0.0
+            };
+        });
+        Ok(())
+    }
+
+    /// Force, torque and power of the tool on the workpiece, stress- and pair-based (see
+    /// [`ToolLoads`]).
+    pub(super) fn tool_loads(&mut self) -> Result<ToolLoads, StepError> {
+        let t = self.time();
+        let motion = *self.motion();
+        let origin = motion.origin(t);
+        let axis = motion.axis().into_inner();
+        let vol = self.particle_volume();
+        let delta = SHELL_LAYERS * self.l0;
+        let h = 1e-3 * self.l0;
+        let p = &self.particles;
+        let ctxs = self.step.contexts(&p.position)?;
+        let (ctx_l, ctx_g) = (ctxs.laplacian, ctxs.gradient);
+        let list = ctx_g.list();
+        let visc = VariableCoefficientLaplacian {
+            coefficient: &self.eta,
+        };
+        let grad = MinimumValue(StandardGradient);
+        let (is_tool, eta, vgrad) = (&self.is_tool, &self.eta, &self.grad);
+        let surface = &*self.surface;
+        let distance = |x: &Vector3<f64>| surface.distance(&motion.to_tool(x, t));
+        let per_particle: Vec<ToolLoads> = (0..p.len())
+            .into_par_iter()
+            .map_init(
+                || (Vec::new(), Vec::new()),
+                |(a, g), i| {
+                    let mut out = ToolLoads::default();
+                    if p.kind[i] != ParticleKind::Fluid {
+                        return out;
+                    }
+                    // Stress-based: the shell 0 < d < delta.
+                    let x = lift(&p.position[i]);
+                    let d = distance(&x);
+                    if d > 0.0 && d < delta {
+                        let mut nu = Vector3::zeros();
+                        for k in 0..D {
+                            let mut e = Vector3::zeros();
+                            e[k] = h;
+                            nu[k] = (distance(&(x + e)) - distance(&(x - e))) / (2.0 * h);
+                        }
+                        if nu.norm() > 0.0 {
+                            let nu = nu.normalize();
+                            let l = &vgrad[i];
+                            let mut sigma = nalgebra::Matrix3::<f64>::zeros();
+                            for r in 0..D {
+                                for c in 0..D {
+                                    sigma[(r, c)] = eta[i] * (l[(r, c)] + l[(c, r)]);
+                                }
+                                sigma[(r, r)] -= p.pressure[i];
+                            }
+                            let traction = -(sigma * nu) * (vol / delta);
+                            let r = x - origin;
+                            out.force = traction;
+                            out.torque = axis.cross(&r).dot(&traction);
+                            out.power = motion.rigid_velocity(&x, t).dot(&traction);
+                        }
+                    }
+                    // Pair-based: the step's own pair terms with tool neighbours.
+                    if !list.neighbors(i).iter().any(|&j| is_tool[j as usize]) {
+                        return out;
+                    }
+                    LaplacianScheme::<D>::row_coefficients(&visc, &ctx_l, i, a);
+                    grad.row_weights(&ctx_g, i, g);
+                    let hat = grad.reference_value(&ctx_g, i, &p.pressure);
+                    for ((&j, &aij), gij) in list.neighbors(i).iter().zip(a.iter()).zip(g.iter()) {
+                        let j = j as usize;
+                        if !is_tool[j] {
+                            continue;
+                        }
+                        let fij = lift(
+                            &((p.velocity[j] - p.velocity[i]) * (aij * vol)
+                                - gij * ((p.pressure[j] - hat) * vol)),
+                        );
+                        out.pair_force += fij;
+                        out.pair_torque += (lift(&p.position[j]) - origin).cross(&fij).dot(&axis);
+                        out.pair_power += fij.dot(&lift(&p.velocity[j]));
+                    }
+                    out
+                },
+            )
+            .collect();
+        Ok(per_particle
+            .iter()
+            .fold(ToolLoads::default(), |acc, l| ToolLoads {
+                force: acc.force + l.force,
+                torque: acc.torque + l.torque,
+                power: acc.power + l.power,
+                pair_force: acc.pair_force + l.pair_force,
+                pair_torque: acc.pair_torque + l.pair_torque,
+                pair_power: acc.pair_power + l.pair_power,
+            }))
+    }
+}
