@@ -90,7 +90,7 @@ fn time_steps<const D: usize, L: LinearSolver>(
 /// One implicit viscous prediction at `nu dt / l0^2 = 1e5` from a smooth field.
 fn viscous_solve<const D: usize>(
     c: &Case<D>,
-    kind: ViscousSolver,
+    kind: SolverKind,
 ) -> Result<(f64, f64, Vec<usize>, usize), StepError> {
     let p = tank(c)?;
     let dt = 1e-3 * c.l0 / 0.025;
@@ -322,9 +322,9 @@ fn section<const D: usize>(md: &mut String, c: &Case<D>) -> Result<(), Box<dyn s
     )?;
     writeln!(md, "|---|---|---|---|")?;
     for (kind, name) in [
-        (ViscousSolver::PcgJacobi, "pcg-jacobi"),
-        (ViscousSolver::PcgIc0, "pcg-ic0"),
-        (ViscousSolver::Direct, "direct-cholesky"),
+        (SolverKind::PcgJacobi, "pcg-jacobi"),
+        (SolverKind::PcgIc0, "pcg-ic0"),
+        (SolverKind::Direct, "direct-cholesky"),
     ] {
         match viscous_solve(c, kind) {
             Ok((secs, setup, it, unk)) => {

@@ -14,6 +14,7 @@
 //! Writes `docs/viscous_validation.md`.
 //! Run: `cargo run --release --example couette_poiseuille`
 
+use mps_fsw::mps_solvers::linear::SolverKind;
 use mps_fsw::mps_solvers::timestep::lattice_viscous_rate;
 use mps_fsw::mps_solvers::viscous::channel::*;
 use mps_fsw::mps_solvers::viscous::*;
@@ -185,9 +186,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let exact = |y: f64| variable_viscosity_poiseuille(y, H, RHO, F, eta0, 4.0);
         let mut res = Vec::new();
         for solver in [
-            ViscousSolver::PcgJacobi,
-            ViscousSolver::PcgIc0,
-            ViscousSolver::Direct,
+            SolverKind::PcgJacobi,
+            SolverKind::PcgIc0,
+            SolverKind::Direct,
         ] {
             let mut im = ImplicitViscosity::new(eta.clone())
                 .with_images(ch.images.clone())

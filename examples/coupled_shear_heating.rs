@@ -21,8 +21,9 @@
 use mps_fsw::materials::{presets, HeatGeneration, ThermalProperties, ViscosityModel};
 use mps_fsw::mps_kernels::*;
 use mps_fsw::mps_solvers::heat::{HeatSettings, HeatSolver, ThermalParticles, TimeScheme};
+use mps_fsw::mps_solvers::linear::SolverKind;
 use mps_fsw::mps_solvers::linear::SolverSettings;
-use mps_fsw::mps_solvers::viscous::{ImplicitViscosity, ViscousSolver, ViscousTerm};
+use mps_fsw::mps_solvers::viscous::{ImplicitViscosity, ViscousTerm};
 use nalgebra::{Matrix2, Vector2};
 
 /// Outcome of a run: steady-state ratio of dissipation to conducted heat, peak temperature (K).
@@ -92,7 +93,7 @@ pub fn run(nx: usize, nfluid: usize, report: bool) -> Res<Outcome> {
     let fixed: Vec<bool> = (0..n).map(is_plate).collect();
     let rho_field = vec![rho; n];
     let mut viscous = ImplicitViscosity::new(vec![0.0; n])
-        .with_solver(ViscousSolver::PcgIc0)
+        .with_solver(SolverKind::PcgIc0)
         .with_settings(SolverSettings::with_relative_tolerance(1e-10));
     let mut grad = vec![Matrix2::zeros(); n];
     let mut epsdot = vec![0.0; n];

@@ -13,6 +13,7 @@
 //! Writes `docs/stability.md`. Run: `cargo run --release --example stability_map`
 
 use mps_fsw::mps_solvers::error::StepError;
+use mps_fsw::mps_solvers::linear::SolverKind;
 use mps_fsw::mps_solvers::timestep::lattice_viscous_rate;
 use mps_fsw::mps_solvers::viscous::channel::*;
 use mps_fsw::mps_solvers::viscous::*;
@@ -70,9 +71,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let steps = ((2.0 * H * H / NU / dt).ceil() as usize).max(5);
             let mut row = format!("| {flow} | {number:e} | {dt:.3e} | {steps} |");
             for solver in [
-                ViscousSolver::PcgJacobi,
-                ViscousSolver::PcgIc0,
-                ViscousSolver::Direct,
+                SolverKind::PcgJacobi,
+                SolverKind::PcgIc0,
+                SolverKind::Direct,
             ] {
                 let mut im = ImplicitViscosity::uniform(n, RHO * NU)
                     .with_images(ch.images.clone())
@@ -82,10 +83,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     Ok(s) => {
                         let (c, e) = classify(&ch, &u, &exact);
                         write!(row, " {c} ({:.3} %) |", 100.0 * e)?;
-                        if solver != ViscousSolver::Direct {
+                        if solver != SolverKind::Direct {
                             write!(row, " {} / {} |", s.iterations, s.max_iterations)?;
                         }
-                        if solver == ViscousSolver::PcgJacobi {
+                        if solver == SolverKind::PcgJacobi {
                             write!(row, " {:.2e} |", s.seconds)?;
                         }
                         println!("{flow} {number:e} implicit {solver:?}: {c} {e:.3e}, {} iterations, {:.3} s", s.iterations, s.seconds);

@@ -40,9 +40,10 @@ use crate::motion::{ThreadDirection, ToolMotion};
 use crate::probes::{validate_probes, ProbeConfig, ProbeSpec};
 use crate::process::ProcessSchedule;
 use crate::scene::PlateSpec;
-use crate::simulation::{FswPhysics, FswPressureSource, SolverChoice};
+use crate::simulation::{FswPhysics, FswPressureSource};
 use crate::tool::{ConicalProbe, CylindricalProbe, FlatShoulder, Tool, ToolShape};
 use mps_solvers::heat::TimeScheme;
+use mps_solvers::linear::SolverKind;
 use mps_solvers::{
     Collision, MixedSource, NumberDensitySource, ParticleRegularisation, ParticleShifting,
     ShiftCoefficient,
@@ -206,28 +207,6 @@ pub struct SceneSection {
     pub kind: SceneKind,
 }
 
-/// A linear-solver name in a scene file.
-#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum SolverName {
-    /// Conjugate gradient, Jacobi preconditioner.
-    PcgJacobi,
-    /// Conjugate gradient, IC(0) preconditioner.
-    PcgIc0,
-    /// Sparse Cholesky (small systems).
-    Direct,
-}
-
-impl From<SolverName> for SolverChoice {
-    fn from(s: SolverName) -> Self {
-        match s {
-            SolverName::PcgJacobi => SolverChoice::PcgJacobi,
-            SolverName::PcgIc0 => SolverChoice::PcgIc0,
-            SolverName::Direct => SolverChoice::Direct,
-        }
-    }
-}
-
 /// A PPE source name in a scene file.
 #[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
@@ -285,7 +264,7 @@ pub struct PhysicsConfig {
     /// `r_e + skin` and is rebuilt when a particle has moved half the skin.
     pub neighbor_skin_over_l0: Option<f64>,
     /// Viscous solver (default `"pcg_ic0"`).
-    pub viscous_solver: Option<SolverName>,
+    pub viscous_solver: Option<SolverKind>,
     /// Viscous relative tolerance (default 1e-4).
     pub viscous_tolerance: Option<f64>,
     /// PPE source: `"mixed"` (default; velocity divergence + `gamma` density term) or
@@ -294,7 +273,7 @@ pub struct PhysicsConfig {
     /// Relaxation `gamma` of the source's density term (default 0.01 mixed, 1 number density).
     pub pressure_relaxation: Option<f64>,
     /// Pressure solver (default `"pcg_ic0"`).
-    pub pressure_solver: Option<SolverName>,
+    pub pressure_solver: Option<SolverKind>,
     /// Pressure relative tolerance (default 1e-4).
     pub pressure_tolerance: Option<f64>,
     /// Gravity, m/s^2 along -z (default 9.81; ignored in the plan view).
@@ -417,7 +396,7 @@ impl PhysicsConfig {
                 2.0,
                 "the Verlet skin in units of l0 (a larger skin rebuilds the list less often but keeps more pairs)",
             )?,
-            viscous_solver: self.viscous_solver.map_or(d.viscous_solver, Into::into),
+            viscous_solver: self.viscous_solver.unwrap_or(d.viscous_solver),
             viscous_tolerance: tol(
                 "physics.viscous_tolerance",
                 self.viscous_tolerance,
@@ -447,7 +426,7 @@ impl PhysicsConfig {
                     }
                 }
             },
-            pressure_solver: self.pressure_solver.map_or(d.pressure_solver, Into::into),
+            pressure_solver: self.pressure_solver.unwrap_or(d.pressure_solver),
             pressure_tolerance: tol(
                 "physics.pressure_tolerance",
                 self.pressure_tolerance,
@@ -1344,7 +1323,7 @@ mod tests {
             .validate("m")
             .unwrap();
         assert!(!s.physics.heat);
-        assert_eq!(s.physics.viscous_solver, SolverChoice::PcgJacobi);
+        assert_eq!(s.physics.viscous_solver, SolverKind::PcgJacobi);
         assert_eq!(s.physics.backing_h, 1000.0);
         assert!(matches!(
             s.physics.pressure_source,

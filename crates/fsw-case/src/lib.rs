@@ -51,7 +51,7 @@ pub use scene::{
 };
 pub use simulation::{
     Disc, EnergyTotals, FswPhysics, FswPressureSource, FswSimulation, FswStageSeconds,
-    FswStepReport, HeatSplit, NonFiniteValue, SimError, SimulationState, SolverChoice,
-    SurfaceDistance, ToolKinematics, ToolLoads,
+    FswStepReport, HeatSplit, NonFiniteValue, SimError, SimulationState, SurfaceDistance,
+    ToolKinematics, ToolLoads,
 };
 pub use tool::{ConicalProbe, CylindricalProbe, FlatShoulder, Tool, ToolPart, ToolShape};

@@ -41,6 +41,7 @@ pub mod timestep;
 pub mod viscous;
 
 pub use error::StepError;
+pub use linear::SolverKind;
 pub use particles::{ParticleKind, Particles};
 pub use pressure::{
     MixedSource, NumberDensitySource, PressureSettings, PressureSource, PressureStats,
@@ -56,6 +57,5 @@ pub use step::{
 };
 pub use surface::{SecondaryCriterion, SurfaceDetection};
 pub use viscous::{
-    ExplicitViscosity, ImplicitViscosity, NoViscosity, ViscousSolver, ViscousStats, ViscousTerm,
-    ViscousWarmStart,
+    ExplicitViscosity, ImplicitViscosity, NoViscosity, ViscousStats, ViscousTerm, ViscousWarmStart,
 };

@@ -4,6 +4,7 @@
 //! `r_e = 2.1 l0` (the full-resolution figures come from `examples/couette_poiseuille.rs`).
 
 use mps_solvers::error::StepError;
+use mps_solvers::linear::SolverKind;
 use mps_solvers::viscous::channel::*;
 use mps_solvers::viscous::*;
 use nalgebra::Vector2;
@@ -158,9 +159,9 @@ fn implicit_reaches_steady_state_at_any_diffusion_number_explicit_is_refused_or_
             let dt = number * ch.l0 * ch.l0 / NU;
             // Implicit: march to 2 H^2/nu (at least 5 steps).
             for solver in [
-                ViscousSolver::PcgJacobi,
-                ViscousSolver::PcgIc0,
-                ViscousSolver::Direct,
+                SolverKind::PcgJacobi,
+                SolverKind::PcgIc0,
+                SolverKind::Direct,
             ] {
                 let mut im = ImplicitViscosity::uniform(n, RHO * NU)
                     .with_images(ch.images.clone())
@@ -244,9 +245,9 @@ fn variable_viscosity_poiseuille_factor_1e4() {
     let exact = |y: f64| variable_viscosity_poiseuille(y, H, RHO, F, eta0, decades);
     let mut prev: Option<Vec<Vector2<f64>>> = None;
     for solver in [
-        ViscousSolver::PcgJacobi,
-        ViscousSolver::PcgIc0,
-        ViscousSolver::Direct,
+        SolverKind::PcgJacobi,
+        SolverKind::PcgIc0,
+        SolverKind::Direct,
     ] {
         let mut im = ImplicitViscosity::new(eta.clone())
             .with_images(ch.images.clone())
@@ -422,9 +423,9 @@ fn three_d_implicit_and_explicit_recover_a_linear_field() {
             .fold(0.0, f64::max)
     };
     for solver in [
-        ViscousSolver::PcgJacobi,
-        ViscousSolver::PcgIc0,
-        ViscousSolver::Direct,
+        SolverKind::PcgJacobi,
+        SolverKind::PcgIc0,
+        SolverKind::Direct,
     ] {
         let mut im = ImplicitViscosity::uniform(n, eta)
             .with_solver(solver)

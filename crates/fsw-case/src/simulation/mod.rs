@@ -57,7 +57,7 @@ pub use error::SimError;
 pub use extras::HeatSplit;
 pub use kinematics::{lift, project, ToolKinematics};
 pub use loads::{EnergyTotals, ToolLoads};
-pub use physics::{default_regularisation, FswPhysics, FswPressureSource, SolverChoice};
+pub use physics::{default_regularisation, FswPhysics, FswPressureSource};
 pub use state::{NonFiniteValue, SimulationState};
 pub use surface::{Disc, SurfaceDistance};
 
@@ -70,7 +70,7 @@ use mps_kernels::{
     StandardGradient,
 };
 use mps_solvers::heat::{HeatSettings, HeatSolver, HeatStats, ThermalParticles};
-use mps_solvers::linear::{LinearSolver, SolverSettings};
+use mps_solvers::linear::{make_solver, LinearSolver, SolverSettings};
 use mps_solvers::CarriedFields;
 use mps_solvers::{
     ImplicitViscosity, ParticleKind, Particles, SemiImplicitStep, StepConfig, StepError,
@@ -275,7 +275,7 @@ impl<const D: usize> FswSimulation<D> {
         crate::error::positive("viscosity at rest", eta0, "Pa s")?;
         let eta = vec![eta0; n];
         let viscous = ImplicitViscosity::new(eta.clone())
-            .with_solver(physics.viscous_solver.viscous())
+            .with_solver(physics.viscous_solver)
             .with_settings(SolverSettings::with_relative_tolerance(
                 physics.viscous_tolerance,
             ));
@@ -286,7 +286,10 @@ impl<const D: usize> FswSimulation<D> {
             viscous,
             physics.pressure_source,
             MinimumValue(StandardGradient),
-            physics.pressure_solver.pressure(physics.pressure_tolerance),
+            make_solver(
+                physics.pressure_solver,
+                SolverSettings::with_relative_tolerance(physics.pressure_tolerance),
+            ),
             walls,
         )
         .map_err(|source| SimError::Step { time: 0.0, source })?;

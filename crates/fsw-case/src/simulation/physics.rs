@@ -1,40 +1,9 @@
 //! Physics switches, numerical parameters and materials of an FSW run (SI units).
 
 use mps_solvers::heat::TimeScheme;
-use mps_solvers::linear::{DirectCholesky, LinearSolver, Pcg, SolverSettings};
+use mps_solvers::linear::SolverKind;
 use mps_solvers::ParticleRegularisation;
-use mps_solvers::{
-    MixedSource, NumberDensitySource, PressureSource, SourceInput, StepError, ViscousSolver,
-};
-
-/// A linear solver choice for a scene file.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum SolverChoice {
-    /// Conjugate gradient with the Jacobi preconditioner.
-    PcgJacobi,
-    /// Conjugate gradient with incomplete Cholesky IC(0).
-    PcgIc0,
-    /// faer's sparse Cholesky (small systems, reference).
-    Direct,
-}
-
-impl SolverChoice {
-    pub(super) fn pressure(self, tolerance: f64) -> Box<dyn LinearSolver + Send> {
-        let s = SolverSettings::with_relative_tolerance(tolerance);
-        match self {
-            SolverChoice::PcgJacobi => Box::new(Pcg::jacobi(s)),
-            SolverChoice::PcgIc0 => Box::new(Pcg::ic0(s)),
-            SolverChoice::Direct => Box::new(DirectCholesky::new(s)),
-        }
-    }
-    pub(super) fn viscous(self) -> ViscousSolver {
-        match self {
-            SolverChoice::PcgJacobi => ViscousSolver::PcgJacobi,
-            SolverChoice::PcgIc0 => ViscousSolver::PcgIc0,
-            SolverChoice::Direct => ViscousSolver::Direct,
-        }
-    }
-}
+use mps_solvers::{MixedSource, NumberDensitySource, PressureSource, SourceInput, StepError};
 
 /// The PPE source of an FSW run (docs/theory.md, the projection step).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -107,7 +76,7 @@ pub struct FswPhysics {
     /// Verlet skin of the neighbour list in units of `l0`. Default 0.3.
     pub neighbor_skin_over_l0: f64,
     /// Solver of the implicit viscous prediction.
-    pub viscous_solver: SolverChoice,
+    pub viscous_solver: SolverKind,
     /// Relative tolerance of the viscous solve. Default 1e-4: on the quick scene (0.1 s of
     /// welding) tolerances from 1e-6 to 1e-3 change the mean torque, power, dissipation, plastic
     /// heat and mean temperature under the shoulder by less than 0.02 % (docs/performance_fsw.md).
@@ -115,7 +84,7 @@ pub struct FswPhysics {
     /// Source of the pressure Poisson equation. Default: mixed, `gamma = 0.01`.
     pub pressure_source: FswPressureSource,
     /// Solver of the pressure Poisson equation.
-    pub pressure_solver: SolverChoice,
+    pub pressure_solver: SolverKind,
     /// Relative tolerance of the pressure solve. Default 1e-4 (see
     /// [`viscous_tolerance`](Self::viscous_tolerance)).
     pub pressure_tolerance: f64,
@@ -144,10 +113,10 @@ impl Default for FswPhysics {
             compressibility: 1.0 / 70e9,
             re_over_l0: 2.1,
             neighbor_skin_over_l0: 0.3,
-            viscous_solver: SolverChoice::PcgIc0,
+            viscous_solver: SolverKind::PcgIc0,
             viscous_tolerance: 1e-4,
             pressure_source: FswPressureSource::default(),
-            pressure_solver: SolverChoice::PcgIc0,
+            pressure_solver: SolverKind::PcgIc0,
             pressure_tolerance: 1e-4,
             gravity: 9.81,
             regularisation: default_regularisation(),

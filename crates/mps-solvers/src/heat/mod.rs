@@ -127,8 +127,8 @@ pub use error::HeatError;
 pub use particles::ThermalParticles;
 
 use crate::linear::{
-    assemble_stencil, dot, CsrMatrix, Ic0, KnownValues, LinearSolver, Pcg, SolverSettings,
-    StencilRows, UnknownMap,
+    assemble_stencil, dot, make_solver, CsrMatrix, KnownValues, LinearSolver, SolverKind,
+    SolverSettings, StencilRows, UnknownMap,
 };
 use mps_kernels::{filter_within, harmonic_mean, NeighborList, OperatorContext, WeightFunction};
 use rayon::prelude::*;
@@ -180,8 +180,10 @@ pub struct HeatSettings {
     /// Refuse explicit steps with `nu > stability_limit` ([`HeatError::StabilityLimit`]).
     /// Default `true`; switching it off is for demonstrations of the blow-up only.
     pub enforce_stability: bool,
-    /// Settings of the default linear solver (PCG with IC(0)) of the implicit schemes. Default:
-    /// relative tolerance `1e-10` on the increment system, at most 10 000 iterations.
+    /// Linear solver of the implicit schemes. Default [`SolverKind::PcgIc0`].
+    pub solver: SolverKind,
+    /// Settings of the linear solver of the implicit schemes. Default: relative tolerance
+    /// `1e-10` on the increment system, at most 10 000 iterations.
     pub linear: SolverSettings,
 }
 
@@ -192,6 +194,7 @@ impl HeatSettings {
             scheme,
             stability_limit: 1.0,
             enforce_stability: true,
+            solver: SolverKind::PcgIc0,
             linear: SolverSettings::with_relative_tolerance(1e-10),
         }
     }
@@ -332,8 +335,8 @@ impl<const D: usize, W: WeightFunction> StencilRows for HeatRows<'_, D, W> {
 }
 
 impl HeatSolver {
-    /// A solver for `particles` of spacing `l0` (m) with the default linear solver (PCG with
-    /// IC(0) and `settings.linear`).
+    /// A solver for `particles` of spacing `l0` (m) with the linear solver `settings.solver`
+    /// and `settings.linear`.
     ///
     /// # Errors
     /// [`HeatError::InvalidParameter`] for `l0` not finite and `> 0`, a stability limit outside
@@ -343,13 +346,12 @@ impl HeatSolver {
         l0: f64,
         settings: HeatSettings,
     ) -> Result<Self, HeatError> {
-        let linear = Box::new(Pcg::<Ic0>::ic0(settings.linear));
+        let linear = make_solver(settings.solver, settings.linear);
         Self::with_linear_solver(particles, l0, settings, linear)
     }
 
     /// As [`new`](Self::new) with a caller-chosen linear solver for the implicit schemes (e.g.
-    /// [`DirectCholesky`](crate::linear::DirectCholesky) or [`Pcg::jacobi`]); `settings.linear`
-    /// is then unused.
+    /// a preconditioner of one's own); `settings.solver` and `settings.linear` are then unused.
     pub fn with_linear_solver(
         particles: ThermalParticles,
         l0: f64,

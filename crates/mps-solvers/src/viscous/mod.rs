@@ -46,8 +46,8 @@ pub mod channel;
 
 use crate::error::{check_len, StepError};
 use crate::linear::{
-    assemble_stencil, CsrMatrix, DirectCholesky, KnownValues, LinearSolver, Pcg, SlabPartition,
-    SolveStats, SolverError, SolverSettings, StencilRows, UnknownMap,
+    assemble_stencil, make_solver, CsrMatrix, KnownValues, LinearSolver, SlabPartition, SolveStats,
+    SolverError, SolverKind, SolverSettings, StencilRows, UnknownMap,
 };
 use crate::timestep::check_explicit_viscous;
 use mps_kernels::{
@@ -460,27 +460,6 @@ impl<const D: usize> ViscousTerm<D> for ExplicitViscosity {
     }
 }
 
-/// Linear solver of [`ImplicitViscosity`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum ViscousSolver {
-    /// Jacobi-preconditioned CG (default: the viscous matrix is strongly diagonally dominant at
-    /// moderate `nu dt / l0^2`, and Jacobi set-up is free).
-    #[default]
-    PcgJacobi,
-    /// IC(0)-preconditioned CG (fewer iterations at large `nu dt / l0^2`).
-    PcgIc0,
-    /// faer sparse Cholesky (2-D and small systems, reference).
-    Direct,
-}
-
-fn make_solver(kind: ViscousSolver, settings: SolverSettings) -> Box<dyn LinearSolver + Send> {
-    match kind {
-        ViscousSolver::PcgJacobi => Box::new(Pcg::jacobi(settings)),
-        ViscousSolver::PcgIc0 => Box::new(Pcg::ic0(settings)),
-        ViscousSolver::Direct => Box::new(DirectCholesky::new(settings)),
-    }
-}
-
 /// Default relative tolerance of the implicit viscous solve. The right-hand side is
 /// `(rho/dt) u^k + rho g` plus wall terms, so a relative residual of 1e-8 bounds the velocity error
 /// to about 1e-8 times the condition number (at most about `1 + dt max_i sum_j a_ij/rho_i`) of
@@ -529,7 +508,7 @@ pub struct ImplicitViscosity {
     pub images: Option<PeriodicImages>,
     /// Initial guess of the solve.
     pub warm_start: ViscousWarmStart,
-    kind: ViscousSolver,
+    kind: SolverKind,
     theta: f64,
     settings: SolverSettings,
     solver: Box<dyn LinearSolver + Send>,
@@ -567,10 +546,10 @@ impl ImplicitViscosity {
             eta,
             images: None,
             warm_start: ViscousWarmStart::default(),
-            kind: ViscousSolver::default(),
+            kind: SolverKind::default(),
             theta: 1.0,
             settings,
-            solver: make_solver(ViscousSolver::default(), settings),
+            solver: make_solver(SolverKind::default(), settings),
             matrix: CsrMatrix::default(),
             columns: Vec::new(),
             known: Vec::new(),
@@ -599,7 +578,7 @@ impl ImplicitViscosity {
     }
 
     /// With another linear solver.
-    pub fn with_solver(mut self, kind: ViscousSolver) -> Self {
+    pub fn with_solver(mut self, kind: SolverKind) -> Self {
         self.kind = kind;
         self.solver = make_solver(kind, self.settings);
         self
@@ -636,7 +615,7 @@ impl ImplicitViscosity {
     }
 
     /// The solver kind.
-    pub fn solver(&self) -> ViscousSolver {
+    pub fn solver(&self) -> SolverKind {
         self.kind
     }
 
