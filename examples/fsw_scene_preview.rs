@@ -4,7 +4,9 @@
 //!
 //! Run: `cargo run --release --example fsw_scene_preview -- scenes/model1_cylindrical.toml out/preview`
 
-use mps_fsw::fsw_case::output::{render_section, ParticleFrame, SectionImage, SectionPlane};
+use mps_fsw::fsw_case::output::{
+    render_section, ParticleFrame, SectionFill, SectionImage, SectionPlane,
+};
 use mps_fsw::fsw_case::{build_scene, JointSide, ParticleRole, SceneConfig, ToolPart};
 use std::path::PathBuf;
 
@@ -45,6 +47,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         y0: scene.motion.start.y,
         half_width: 0.5 * scene.plate.spacing,
         spacing: scene.plate.spacing,
+        fill: SectionFill::NearestParticle,
     };
     render_section(
         &out.join("section_roles.png"),

@@ -15,7 +15,7 @@
 
 use mps_fsw::mps_solvers::taylor_green::{Sample, TaylorGreen, TaylorGreenRun};
 use mps_fsw::mps_solvers::{DivergenceScheme, ParticleRegularisation, ParticleShifting, Particles};
-use mps_fsw::output::{render_section, write_atomic, SectionImage, SectionPlane};
+use mps_fsw::output::{render_section, write_atomic, SectionFill, SectionImage, SectionPlane};
 use mps_fsw::plot::{line_panels, Axes, Panel, Series};
 use nalgebra::Vector3;
 use std::fmt::Write as _;
@@ -54,6 +54,7 @@ fn picture(path: &Path, title: &str, p: &Particles<2>, n: usize, amplitude: f64)
         y0: 0.0,
         half_width: 1.0,
         spacing: 0.6e-3 / n as f64,
+        fill: SectionFill::Squares,
     };
     render_section(path, &img, &plane)?;
     Ok(())

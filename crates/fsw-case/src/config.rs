@@ -46,7 +46,7 @@ use mps_solvers::heat::TimeScheme;
 use mps_solvers::linear::SolverKind;
 use mps_solvers::{
     Collision, MixedSource, NumberDensitySource, ParticleRegularisation, ParticleShifting,
-    ShiftCoefficient,
+    SecondaryCriterion, ShiftCoefficient, SurfaceDetection,
 };
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -286,6 +286,14 @@ pub struct PhysicsConfig {
     /// Shifting coefficient `A` of `D = A l0^2` per step, in `[0.01, 0.5]` (default 0.2;
     /// `"shifting"` only).
     pub shift_coefficient: Option<f64>,
+    /// Free-surface threshold `beta` of `n*_i < beta n0` (the PPE's `P = 0` particles and the
+    /// air-convection ones), in `[0.5, 1]` (default 0.97).
+    pub surface_beta: Option<f64>,
+    /// Asymmetry threshold of the free-surface detection, in `[0, 1]`: a particle below
+    /// `beta n0` stays a surface particle only if its neighbours lie mostly on one side
+    /// (`|sum_j w_ij r_ij / |r_ij|| / n0` above it), so disordered interior particles keep
+    /// the pressure equation. Default: off.
+    pub surface_asymmetry: Option<f64>,
 }
 
 /// Largest heat-transfer coefficient accepted for air or the backing plate, W/(m^2 K): above
@@ -441,6 +449,28 @@ impl PhysicsConfig {
                 "gravity (m/s^2 along -z; 9.81 on Earth)",
             )?,
             regularisation: self.regularisation()?,
+            surface: SurfaceDetection {
+                beta: ranged(
+                    "physics.surface_beta",
+                    self.surface_beta,
+                    d.surface.beta,
+                    0.5,
+                    1.0,
+                    "the free-surface threshold beta of n* < beta n0 (default 0.97)",
+                )?,
+                secondary: match self.surface_asymmetry {
+                    None => d.surface.secondary,
+                    Some(x) => SecondaryCriterion::Asymmetry {
+                        threshold: in_range(
+                            "physics.surface_asymmetry",
+                            x,
+                            0.0,
+                            1.0,
+                            "the neighbourhood-asymmetry threshold of the free-surface detection (0.1 - 0.2 typical)",
+                        )?,
+                    },
+                },
+            },
         })
     }
 

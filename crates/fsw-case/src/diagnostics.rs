@@ -13,6 +13,15 @@
 //!   view) and, for the cells behind the probe (between the probe axis's start position and
 //!   the probe's trailing edge, `x <= x_axis(t) - R_probe`, within a shoulder radius of the weld
 //!   line), per mm of weld made (mm^3/mm; mm^2/mm in 2-D).
+//! - **Hole volume** ([`hole_cells`]): the void cells whose centre lies farther than
+//!   [`HOLE_RADIUS_OVER_L0`]` l0 = 0.95 l0` from every particle. The void count above, the definition the issue tracker set, also counts
+//!   cells that are empty only because the particles there no longer sit on the plate's
+//!   lattice: a regular lattice turned or tilted against the counting cells leaves some cells
+//!   empty and puts two particles in others, and a stirred zone is exactly that. No point is
+//!   farther than `sqrt(D)/2 l0` from a particle of a regular lattice of any orientation, so a
+//!   cell centre farther than `0.95 l0` from every particle marks a true hole (a single
+//!   missing particle among regular neighbours is one), one the nearest-particle section
+//!   pictures show white.
 //! - **Low-density share** ([`low_density_share`]): of the workpiece particles away from the
 //!   free surface (3-D: at least `r_e` below the top of their column; 2-D: all), the share
 //!   whose number density `n` of the step's pressure solve (at `r*`, all neighbours counted) is
@@ -30,7 +39,7 @@
 
 use crate::config::{SceneKind, ValidatedScene};
 use crate::error::FswError;
-use crate::output::TimeSeries;
+use crate::output::{TimeSeries, HOLE_RADIUS_OVER_L0};
 use crate::scene::{ParticleRole, PlateSpec};
 use crate::simulation::{lift, Disc, FswSimulation, SurfaceDistance};
 use crate::tool::{Tool, ToolShape};
@@ -40,8 +49,9 @@ use nalgebra::{SVector, Vector3};
 
 /// Columns the diagnostics add to `series.csv` (after the run driver's own), units in the
 /// names.
-pub const DIAGNOSTIC_COLUMNS: [&str; 6] = [
+pub const DIAGNOSTIC_COLUMNS: [&str; 7] = [
     "void_volume_mm3",
+    "hole_volume_mm3",
     "void_behind_probe_mm3_per_mm",
     "low_density_share",
     "flash_volume_mm3",
@@ -232,6 +242,49 @@ pub fn void_cells<const D: usize>(
     out
 }
 
+/// The void cells of `voids` (from [`void_cells`]) whose centre is farther than
+/// [`HOLE_RADIUS_OVER_L0`]` env.l0` from every one of `positions` (module docs): the true
+/// holes.
+pub fn hole_cells<const D: usize>(
+    env: &Envelope<D>,
+    positions: &[SVector<f64, D>],
+    voids: &[[usize; D]],
+) -> Vec<[usize; D]> {
+    use std::collections::HashMap;
+    let l0 = env.l0;
+    let key = |x: &SVector<f64, D>| -> [i64; D] {
+        std::array::from_fn(|k| ((x[k] - env.origin[k]) / l0).floor() as i64)
+    };
+    let mut bins: HashMap<[i64; D], Vec<usize>> = HashMap::new();
+    for (i, x) in positions.iter().enumerate() {
+        if x.iter().all(|v| v.is_finite()) {
+            bins.entry(key(x)).or_default().push(i);
+        }
+    }
+    let reach = (HOLE_RADIUS_OVER_L0 * l0).powi(2);
+    voids
+        .iter()
+        .filter(|c| {
+            let centre = env.centre(c);
+            let base: [i64; D] = std::array::from_fn(|k| c[k] as i64);
+            // The 3^D cells around the void cell hold every particle within l0 of its centre.
+            (0..3usize.pow(D as u32)).all(|m| {
+                let mut q = base;
+                let mut r = m;
+                for v in q.iter_mut() {
+                    *v += (r % 3) as i64 - 1;
+                    r /= 3;
+                }
+                bins.get(&q).is_none_or(|list| {
+                    list.iter()
+                        .all(|&i| (positions[i] - centre).norm_squared() > reach)
+                })
+            })
+        })
+        .copied()
+        .collect()
+}
+
 /// Share of the workpiece particles away from the free surface (3-D: at least `r_e` (m)
 /// below the highest workpiece particle of their column of `env`; 2-D: all) whose number
 /// density is below [`LOW_DENSITY`]` n0`; 0 when there is no such particle.
@@ -319,6 +372,9 @@ pub struct FswDiagnostics {
     pub void_volume: f64,
     /// Void volume behind the probe (m^3; m^2 in 2-D).
     pub void_behind: f64,
+    /// Hole volume, the void cells farther than `0.95 l0` from every particle (m^3; m^2 in
+    /// 2-D).
+    pub hole_volume: f64,
     /// Weld length behind the probe the previous figure is spread over (m): from the axis's
     /// start to the probe's trailing edge, 0 before the probe has left its start hole.
     pub weld_length: f64,
@@ -343,10 +399,11 @@ impl FswDiagnostics {
         }
     }
     /// The [`DIAGNOSTIC_COLUMNS`] row (mm-based units as the names say; `D` the dimension).
-    pub fn row(&self, dim: usize) -> [f64; 6] {
+    pub fn row(&self, dim: usize) -> [f64; 7] {
         let mm = |v: f64, power: i32| v * 1e3f64.powi(power);
         [
             mm(self.void_volume, dim as i32),
+            mm(self.hole_volume, dim as i32),
             mm(self.void_per_length(), dim as i32 - 1),
             self.low_density_share,
             mm(self.flash_volume, 3),
@@ -461,8 +518,10 @@ impl<const D: usize> DiagnosticProbe<D> {
                 .filter(|(_, k)| **k == ParticleKind::Fluid)
                 .map(|(t, _)| *t),
         );
+        let holes = hole_cells(&self.envelope, &p.position, &voids);
         FswDiagnostics {
             void_volume: voids.len() as f64 * cell,
+            hole_volume: holes.len() as f64 * cell,
             void_behind: behind as f64 * cell,
             weld_length: (trailing - start.x).max(0.0),
             low_density_share: low_density_share(
@@ -498,6 +557,10 @@ pub struct DiagnosticSummary {
     pub max_void: f64,
     /// Void volume behind the probe per mm of weld at the last output step (mm^3/mm; mm^2/mm).
     pub final_void_per_length: f64,
+    /// Hole volume at the last output step (mm^3; mm^2 in the plan view).
+    pub final_hole: f64,
+    /// Largest hole volume of any output step (mm^3; mm^2 in the plan view).
+    pub max_hole: f64,
     /// Low-density share at the last output step.
     pub final_low_density_share: f64,
     /// Largest low-density share of any output step.
@@ -512,18 +575,21 @@ impl DiagnosticSummary {
         let col = |name: &str| series.column(name).unwrap_or_default();
         let last = |v: &[f64]| v.last().copied().unwrap_or(0.0);
         let max = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
-        let (void, per, low, flash, spike) = (
-            col(DIAGNOSTIC_COLUMNS[0]),
-            col(DIAGNOSTIC_COLUMNS[1]),
-            col(DIAGNOSTIC_COLUMNS[2]),
-            col(DIAGNOSTIC_COLUMNS[3]),
-            col(DIAGNOSTIC_COLUMNS[4]),
+        let (void, hole, per, low, flash, spike) = (
+            col("void_volume_mm3"),
+            col("hole_volume_mm3"),
+            col("void_behind_probe_mm3_per_mm"),
+            col("low_density_share"),
+            col("flash_volume_mm3"),
+            col("spike_indicator_K"),
         );
         Self {
             max_spike: max(&spike),
             final_void: last(&void),
             max_void: max(&void),
             final_void_per_length: last(&per),
+            final_hole: last(&hole),
+            max_hole: max(&hole),
             final_low_density_share: last(&low),
             max_low_density_share: max(&low),
             final_flash: last(&flash),
@@ -542,6 +608,11 @@ impl std::fmt::Display for DiagnosticSummary {
             f,
             "void volume           {:.3} mm^3 at the end (largest {:.3}), {:.4} mm^3/mm behind the probe",
             self.final_void, self.max_void, self.final_void_per_length
+        )?;
+        writeln!(
+            f,
+            "hole volume           {:.3} mm^3 at the end (largest {:.3}): void cells farther than 0.95 l0 from every particle",
+            self.final_hole, self.max_hole
         )?;
         writeln!(
             f,
@@ -595,9 +666,46 @@ mod tests {
         let voids = void_cells(&env, &pos, &wp, &|_| false);
         assert_eq!(voids.len(), 12);
         assert!((voids.len() as f64 * env.cell_volume() * 1e9 - 12.0).abs() < 1e-9);
+        // Every cell of the removed block is a true hole: its centre lies l0 or more from
+        // the particles left.
+        assert_eq!(hole_cells(&env, &pos, &voids).len(), 12);
         // Cells excluded (inside the tool) are not voids.
         let voids = void_cells(&env, &pos, &wp, &|x: &Vector3<f64>| x.x < 3e-3);
         assert_eq!(voids.len(), 8);
+    }
+
+    /// A lattice turned by 30 degrees about the vertical and tilted by 3 degrees (a stirred
+    /// zone's particles) leaves cells of the plate lattice empty, but no hole.
+    #[test]
+    fn a_turned_lattice_has_voids_but_no_holes() {
+        let l0 = 1e-3;
+        let env = Envelope::<3>::new(Vector3::new(0.0, 0.0, 0.0), [12, 12, 12], l0).unwrap();
+        let c = Vector3::new(6e-3, 6e-3, 6e-3);
+        let (a, t) = (30f64.to_radians(), 3f64.to_radians());
+        let mut pos = Vec::new();
+        for k in -12i32..12 {
+            for j in -12i32..12 {
+                for i in -12i32..12 {
+                    let p = Vector3::new(i as f64, j as f64, k as f64) * l0;
+                    let q = Vector3::new(
+                        a.cos() * p.x - a.sin() * p.y,
+                        a.sin() * p.x + a.cos() * p.y,
+                        p.z,
+                    );
+                    let q = Vector3::new(
+                        q.x,
+                        t.cos() * q.y - t.sin() * q.z,
+                        t.sin() * q.y + t.cos() * q.z,
+                    );
+                    pos.push(c + q);
+                }
+            }
+        }
+        // No free surface inside the envelope: the lattice overfills it.
+        let wp = vec![true; pos.len()];
+        let voids = void_cells(&env, &pos, &wp, &|_| false);
+        assert!(voids.len() > 50, "{} voids", voids.len());
+        assert!(hole_cells(&env, &pos, &voids).is_empty());
     }
 
     #[test]
@@ -648,8 +756,12 @@ mod tests {
         let v = void_cells(&env, &pos, &wp, &|_| false);
         assert_eq!(v, vec![[2, 1], [3, 1]]);
         // The row mm^2 figure: two cells of 0.25 mm^2.
+        // The two missing particles are a true hole.
+        let h = hole_cells(&env, &pos, &v);
+        assert_eq!(h, v);
         let d = FswDiagnostics {
             void_volume: v.len() as f64 * env.cell_volume(),
+            hole_volume: h.len() as f64 * env.cell_volume(),
             void_behind: 0.0,
             weld_length: 0.0,
             low_density_share: 0.0,
@@ -658,7 +770,8 @@ mod tests {
             temperature_p999: 293.0,
         };
         assert!((d.row(2)[0] - 0.5).abs() < 1e-12);
-        assert_eq!(d.row(2)[1], 0.0);
+        assert!((d.row(2)[1] - 0.5).abs() < 1e-12);
+        assert_eq!(d.row(2)[2], 0.0);
 
         let plate = PlateSpec {
             length: 10e-3,

@@ -15,7 +15,7 @@ use crate::output::tracer::{
     RETREATING_COLOUR, TOOL_COLOUR,
 };
 use crate::output::{
-    render_section, ColourMap, OutputError, SectionImage, SectionPlane, TimeSeries,
+    render_section, ColourMap, OutputError, SectionFill, SectionImage, SectionPlane, TimeSeries,
 };
 use crate::probes::{interpolate, ProbeSpec};
 use crate::rundir::{PROBES_FILE, PROBES_PLOT, TRACER_PATHS};
@@ -236,6 +236,7 @@ impl Observers {
                     y0: 0.0,
                     half_width: 1.0,
                     spacing: l0,
+                    fill: SectionFill::NearestParticle,
                 },
                 "plan view".to_string(),
             )

@@ -37,8 +37,8 @@ use crate::limits::check_resources;
 use crate::observers::Observers;
 use crate::output::chart::{line_panels, Axes, Panel, Series};
 use crate::output::{
-    render_section, write_atomic, OutputError, ParticleFrame, PvdIndex, SectionImage, SectionPlane,
-    TimeSeries,
+    render_section, write_atomic, OutputError, ParticleFrame, PvdIndex, SectionFill, SectionImage,
+    SectionPlane, TimeSeries,
 };
 use crate::process::Phase;
 use crate::rundir::{self, FAILURE_FRAME, SCENE_FILE, SUMMARY_FILE};
@@ -962,6 +962,7 @@ fn write_pictures<const D: usize>(
             y0: 0.0,
             half_width: 1.0,
             spacing: l0,
+            fill: SectionFill::NearestParticle,
         }
     } else {
         SectionPlane::lattice_layer(sim.motion().origin(sim.time()).y, l0)

@@ -10,7 +10,10 @@ pub mod tracer;
 pub mod vtu;
 
 pub use atomic::{temporary_sibling, write_atomic};
-pub use section::{render_section, ColourMap, SectionImage, SectionPlane};
+pub use section::{
+    render_section, ColourMap, SectionFill, SectionImage, SectionPlane, SectionSamples,
+    HOLE_RADIUS_OVER_L0,
+};
 pub use series::TimeSeries;
 pub use vtu::{read_frame, FrameData, ParticleFrame, PvdIndex};
 

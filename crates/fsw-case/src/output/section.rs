@@ -1,7 +1,18 @@
-//! PNG pictures of a vertical cross-section: the particles of a thin slab `|y - y0| <= half
-//! width`, drawn as squares of the particle spacing coloured by a scalar field (temperature,
-//! speed), optionally with in-plane velocity arrows. This is the paper's Fig. 3–6 view: the
-//! plane through the tool axis along the welding direction.
+//! PNG pictures of a vertical cross-section coloured by a scalar field (temperature, speed),
+//! optionally with in-plane velocity arrows. This is the paper's Fig. 3–6 view: the plane
+//! through the tool axis along the welding direction.
+//!
+//! Two ways to fill the picture ([`SectionFill`]):
+//!
+//! - **nearest particle** (the default of the FSW pictures): the plane `y = y0` is sampled on a
+//!   grid of a quarter spacing and every sample takes the value of the particle nearest to it
+//!   in 3-D, if that particle lies within [`HOLE_RADIUS_OVER_L0`]` l0 = 0.95 l0`; farther
+//!   samples stay white. A regular lattice of any orientation leaves no sample white (its
+//!   largest empty sphere has radius `sqrt(3)/2 l0`), nor does a disordered but space-filling
+//!   cloud: white is a true hole, at least `0.95 l0` from every particle. (A thin slab drawn as squares instead shows a
+//!   rotated or tilted lattice as stripes of white, since its layers leave the slab.)
+//! - **squares**: the particles of the slab `|y - y0| <= half_width` drawn as squares of
+//!   `1.1 spacing`, which shows the particle arrangement itself (crowding, seams).
 
 use super::atomic::{commit_temporary, temporary_sibling};
 use super::chart::{draw_err, register_bundled_font};
@@ -10,8 +21,25 @@ use nalgebra::Vector3;
 use plotters::prelude::*;
 use std::path::Path;
 
-/// The slab shown: particles with `|y - y0| <= half_width` (m), drawn as squares of edge
-/// `spacing` (m).
+/// Distance, in `l0`, beyond which a point has no particle near it: a hole. It lies above the
+/// largest empty sphere of a regular lattice of any orientation (`sqrt(3)/2 = 0.87` in 3-D,
+/// `0.71` in 2-D) and below the `l0` at which the cell centre of a single missing particle
+/// lies from its face neighbours, so one vacancy counts.
+pub const HOLE_RADIUS_OVER_L0: f64 = 0.95;
+
+/// How a section picture is filled (module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SectionFill {
+    /// Every sample of the plane takes the value of the nearest particle within
+    /// [`HOLE_RADIUS_OVER_L0`]` spacing`; white marks a true hole.
+    #[default]
+    NearestParticle,
+    /// The slab's particles as squares of `1.1 spacing`.
+    Squares,
+}
+
+/// The plane shown, `y = y0` (m), and its slab `|y - y0| <= half_width` (m): the particles
+/// drawn as squares and those carrying velocity arrows.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SectionPlane {
     /// Plane position across the joint (m).
@@ -20,6 +48,8 @@ pub struct SectionPlane {
     pub half_width: f64,
     /// Particle spacing (m).
     pub spacing: f64,
+    /// How the picture is filled.
+    pub fill: SectionFill,
 }
 
 /// How a section picture colours its values.
@@ -48,6 +78,82 @@ impl SectionPlane {
             y0: (j + 0.5) * l0,
             half_width: 0.45 * l0,
             spacing: l0,
+            fill: SectionFill::NearestParticle,
+        }
+    }
+}
+
+/// The samples of a [`SectionFill::NearestParticle`] picture: a grid of `nx x nz` points of
+/// step `step` (m) from `(x0, z0)` on the plane, each holding the nearest particle within the
+/// spacing (`None`: a hole, or an excluded particle is nearest).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SectionSamples {
+    /// Lower-left sample (m).
+    pub origin: (f64, f64),
+    /// Sample step (m).
+    pub step: f64,
+    /// Samples along `x`.
+    pub nx: usize,
+    /// Samples along `z`.
+    pub nz: usize,
+    /// The nearest included particle of every sample, row by row (`x` fastest).
+    pub nearest: Vec<Option<usize>>,
+}
+
+impl SectionSamples {
+    /// Samples of the plane of `plane` over the box `[x0, x1] x [z0, z1]` (m) at a quarter
+    /// spacing (module docs): the nearest particle within [`HOLE_RADIUS_OVER_L0`]`
+    /// plane.spacing` in 3-D among the
+    /// finite `positions`, kept when `include` allows it.
+    pub fn nearest(
+        positions: &[Vector3<f64>],
+        include: Option<&[bool]>,
+        plane: &SectionPlane,
+        (x0, x1, z0, z1): (f64, f64, f64, f64),
+    ) -> Self {
+        let l0 = plane.spacing;
+        let step = 0.25 * l0;
+        let nx = (((x1 - x0) / step).ceil() as usize).max(1);
+        let nz = (((z1 - z0) / step).ceil() as usize).max(1);
+        let cell = |x: f64, z: f64| {
+            (
+                ((x - x0) / l0).floor() as i64,
+                ((z - z0) / l0).floor() as i64,
+            )
+        };
+        let mut grid: std::collections::HashMap<(i64, i64), Vec<usize>> = Default::default();
+        for (i, p) in positions.iter().enumerate() {
+            if p.iter().all(|v| v.is_finite()) && (p.y - plane.y0).abs() < l0 {
+                grid.entry(cell(p.x, p.z)).or_default().push(i);
+            }
+        }
+        let mut nearest = Vec::with_capacity(nx * nz);
+        for kz in 0..nz {
+            for kx in 0..nx {
+                let (x, z) = (x0 + (kx as f64 + 0.5) * step, z0 + (kz as f64 + 0.5) * step);
+                let (cx, cz) = cell(x, z);
+                let mut best = ((HOLE_RADIUS_OVER_L0 * l0).powi(2), None);
+                for dx in -1..=1 {
+                    for dz in -1..=1 {
+                        for &i in grid.get(&(cx + dx, cz + dz)).into_iter().flatten() {
+                            let p = positions[i];
+                            let d2 =
+                                (p.x - x).powi(2) + (p.y - plane.y0).powi(2) + (p.z - z).powi(2);
+                            if d2 <= best.0 {
+                                best = (d2, Some(i));
+                            }
+                        }
+                    }
+                }
+                nearest.push(best.1.filter(|&i| include.is_none_or(|m| m[i])));
+            }
+        }
+        Self {
+            origin: (x0, z0),
+            step,
+            nx,
+            nz,
+            nearest,
         }
     }
 }
@@ -183,19 +289,39 @@ pub fn render_section(
             .y_desc(img.axis_labels[1])
             .draw()
             .map_err(draw_err(path))?;
-        chart
-            .draw_series(slab.iter().map(|&i| {
-                let p = img.positions[i];
-                let c = colour(img.values[i]);
-                Rectangle::new(
-                    [
-                        ((p.x - h) * 1e3, (p.z - h) * 1e3),
-                        ((p.x + h) * 1e3, (p.z + h) * 1e3),
-                    ],
-                    c.filled(),
-                )
-            }))
-            .map_err(draw_err(path))?;
+        match plane.fill {
+            SectionFill::Squares => {
+                chart
+                    .draw_series(slab.iter().map(|&i| {
+                        let p = img.positions[i];
+                        let c = colour(img.values[i]);
+                        Rectangle::new(
+                            [
+                                ((p.x - h) * 1e3, (p.z - h) * 1e3),
+                                ((p.x + h) * 1e3, (p.z + h) * 1e3),
+                            ],
+                            c.filled(),
+                        )
+                    }))
+                    .map_err(draw_err(path))?;
+            }
+            SectionFill::NearestParticle => {
+                let s =
+                    SectionSamples::nearest(img.positions, img.include, plane, (x0, x1, z0, z1));
+                let (ox, oz, d) = (s.origin.0, s.origin.1, s.step);
+                chart
+                    .draw_series(s.nearest.iter().enumerate().filter_map(|(k, n)| {
+                        let i = (*n)?;
+                        let (kx, kz) = ((k % s.nx) as f64, (k / s.nx) as f64);
+                        let (a, b) = (ox + kx * d, oz + kz * d);
+                        Some(Rectangle::new(
+                            [(a * 1e3, b * 1e3), ((a + d) * 1e3, (b + d) * 1e3)],
+                            colour(img.values[i]).filled(),
+                        ))
+                    }))
+                    .map_err(draw_err(path))?;
+            }
+        }
         if let Some(vel) = img.velocities {
             let vmax = slab
                 .iter()
@@ -295,6 +421,7 @@ mod tests {
             y0: l0,
             half_width: 0.5 * l0,
             spacing: l0,
+            fill: SectionFill::Squares,
         };
         let img = SectionImage {
             title: "test",
@@ -338,5 +465,66 @@ mod tests {
             Err(OutputError::LengthMismatch { .. })
         ));
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A lattice turned about the vertical axis by 30 degrees and tilted by 3 degrees (a
+    /// stirred zone's particles) leaves no white sample; a block of nine missing particles
+    /// does, and only there.
+    #[test]
+    fn nearest_particle_samples_show_true_holes_only() {
+        let l0 = 0.5e-3;
+        let (a, t) = (30f64.to_radians(), 3f64.to_radians());
+        let turn = |p: Vector3<f64>| {
+            let q = Vector3::new(
+                a.cos() * p.x - a.sin() * p.y,
+                a.sin() * p.x + a.cos() * p.y,
+                p.z,
+            );
+            Vector3::new(
+                q.x,
+                t.cos() * q.y - t.sin() * q.z,
+                t.sin() * q.y + t.cos() * q.z,
+            )
+        };
+        let mut pos = Vec::new();
+        let mut holed = Vec::new();
+        for k in -15i32..15 {
+            for j in -15i32..15 {
+                for i in -15i32..15 {
+                    let p = turn(Vector3::new(i as f64, j as f64, k as f64) * l0);
+                    pos.push(p);
+                    // A 3 x 3 x 3 block around the origin is missing from the second cloud.
+                    if !(i.abs() <= 1 && j.abs() <= 1 && k.abs() <= 1) {
+                        holed.push(p);
+                    }
+                }
+            }
+        }
+        let plane = SectionPlane::lattice_layer(0.25e-3, l0);
+        let plane = SectionPlane { y0: 0.0, ..plane };
+        let frame = (-4e-3, 4e-3, -4e-3, 4e-3);
+        let full = SectionSamples::nearest(&pos, None, &plane, frame);
+        assert_eq!(full.nx * full.nz, full.nearest.len());
+        assert_eq!(full.nearest.iter().filter(|n| n.is_none()).count(), 0);
+        let s = SectionSamples::nearest(&holed, None, &plane, frame);
+        let white: Vec<(f64, f64)> = s
+            .nearest
+            .iter()
+            .enumerate()
+            .filter(|(_, n)| n.is_none())
+            .map(|(k, _)| {
+                let (kx, kz) = ((k % s.nx) as f64 + 0.5, (k / s.nx) as f64 + 0.5);
+                (s.origin.0 + kx * s.step, s.origin.1 + kz * s.step)
+            })
+            .collect();
+        assert!(!white.is_empty());
+        assert!(
+            white.iter().all(|(x, z)| x.hypot(*z) < 2.0 * l0),
+            "{white:?}"
+        );
+        // An excluded particle nearest to a sample leaves it white too.
+        let none = vec![false; pos.len()];
+        let s = SectionSamples::nearest(&pos, Some(&none), &plane, frame);
+        assert!(s.nearest.iter().all(|n| n.is_none()));
     }
 }

@@ -271,6 +271,7 @@ impl<const D: usize> FswSimulation<D> {
         cfg.pressure.compressibility = physics.compressibility;
         cfg.pressure.clamp_negative = false;
         cfg.regularisation = physics.regularisation;
+        cfg.surface = physics.surface;
         let eta0 = materials.viscosity.eta(0.0, physics.ambient);
         crate::error::positive("viscosity at rest", eta0, "Pa s")?;
         let eta = vec![eta0; n];

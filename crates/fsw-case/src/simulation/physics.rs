@@ -2,8 +2,8 @@
 
 use mps_solvers::heat::TimeScheme;
 use mps_solvers::linear::SolverKind;
-use mps_solvers::ParticleRegularisation;
 use mps_solvers::{MixedSource, NumberDensitySource, PressureSource, SourceInput, StepError};
+use mps_solvers::{ParticleRegularisation, SurfaceDetection};
 
 /// The PPE source of an FSW run (docs/theory.md, the projection step).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -94,6 +94,9 @@ pub struct FswPhysics {
     /// shifting with Taylor-corrected velocity and temperature; tool and edge particles are
     /// walls and never move). Default: see [`default_regularisation`].
     pub regularisation: ParticleRegularisation,
+    /// Free-surface detection of the PPE (`P = 0` particles, which also take the air
+    /// convection). Default `n* < 0.97 n0`, no secondary criterion.
+    pub surface: SurfaceDetection,
 }
 
 /// The FSW scenes' default regularisation, chosen from the quick-scene comparison in
@@ -120,6 +123,7 @@ impl Default for FswPhysics {
             pressure_tolerance: 1e-4,
             gravity: 9.81,
             regularisation: default_regularisation(),
+            surface: SurfaceDetection::default(),
         }
     }
 }
