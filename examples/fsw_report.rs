@@ -21,8 +21,11 @@
 //! - the mean temperature below the probe tip (`-L - 1 mm <= z <= -L`, `r <= 2 mm`), next to the
 //!   probe and under the shoulder.
 
-use mps_fsw::fsw_case::output::read_frame;
-use mps_fsw::fsw_case::{SceneConfig, ToolShape, ValidatedScene};
+use mps_fsw::fsw_case::diagnostics::{hole_cells, void_cells, Envelope};
+use mps_fsw::fsw_case::output::{
+    read_frame, render_section, SectionImage, SectionPlane, HOLE_RADIUS_OVER_L0,
+};
+use mps_fsw::fsw_case::{SceneConfig, SurfaceDistance, Tool, ToolShape, ValidatedScene};
 use nalgebra::Vector3;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -263,6 +266,127 @@ fn load(
     })
 }
 
+/// The last frame of a run: positions, velocities, temperatures and kinds, at `time`.
+struct FinalState {
+    time: f64,
+    pos: Vec<Vector3<f64>>,
+    vel: Vec<Vector3<f64>>,
+    temp: Vec<f64>,
+    kind: Vec<f64>,
+}
+
+fn final_state(dir: &Path) -> Result<FinalState, Box<dyn std::error::Error>> {
+    let (time, path) = frames(dir)?.pop().ok_or("no frame")?;
+    let f = read_frame(&path)?;
+    Ok(FinalState {
+        time,
+        pos: f.vectors("Points").ok_or("no Points")?,
+        vel: f.vectors("velocity_m_s").ok_or("no velocity")?,
+        temp: f.array("temperature_K").ok_or("no temperature")?.1.to_vec(),
+        kind: f.array("kind").ok_or("no kind")?.1.to_vec(),
+    })
+}
+
+/// Void and hole volumes (mm^3) of a final state: all of the plate's envelope, and the part
+/// behind the probe (from the axis's start to its trailing edge, within a shoulder radius of
+/// the weld line), with `fsw_case::diagnostics`' definitions.
+fn continuum(
+    s: &FinalState,
+    scene: &ValidatedScene,
+) -> Result<[f64; 4], Box<dyn std::error::Error>> {
+    let env = Envelope::<3>::of_plate(&scene.plate)?;
+    let l0 = scene.plate.spacing;
+    let workpiece: Vec<bool> = s.kind.iter().map(|k| *k == 0.0).collect();
+    let tool = Tool {
+        shoulder: scene.tool.shoulder,
+        probe: scene.tool.probe,
+    };
+    let m = &scene.motion;
+    let near_tool =
+        |x: &Vector3<f64>| tool.distance(&m.to_tool(x, s.time)) < 0.5 * l0 * (1.0 + 1e-9);
+    let voids = void_cells(&env, &s.pos, &workpiece, &near_tool);
+    let holes = hole_cells(&env, &s.pos, &voids);
+    let (start, axis) = (m.origin(0.0), m.origin(s.time));
+    let trailing = axis.x - scene.tool.probe.radius_at(0.0);
+    let behind = |c: &&[usize; 3]| {
+        let x = env.centre(c);
+        x.x >= start.x && x.x <= trailing && (x.y - start.y).abs() <= scene.tool.shoulder.radius()
+    };
+    let v = env.cell_volume() * 1e9;
+    Ok([
+        voids.len() as f64 * v,
+        holes.len() as f64 * v,
+        voids.iter().filter(behind).count() as f64 * v,
+        holes.iter().filter(behind).count() as f64 * v,
+    ])
+}
+
+/// Temperature and speed sections through the tool axis of both models' last frames, on the
+/// same colour scales (nearest-particle pictures: white is a true hole), into `docs/fsw/`.
+fn render_sections(
+    models: &[Model],
+    states: &[FinalState],
+) -> Result<(), Box<dyn std::error::Error>> {
+    let workpiece = |s: &FinalState| -> Vec<usize> {
+        (0..s.kind.len()).filter(|&i| s.kind[i] == 0.0).collect()
+    };
+    let ambient = models[0].scene.physics.ambient;
+    let t_hi = states
+        .iter()
+        .flat_map(|s| workpiece(s).into_iter().map(move |i| s.temp[i]))
+        .fold(ambient, f64::max);
+    let u_hi = states
+        .iter()
+        .flat_map(|s| workpiece(s).into_iter().map(move |i| s.vel[i].norm()))
+        .fold(0.0, f64::max);
+    for ((m, s), tag) in models.iter().zip(states).zip(["model1", "model2"]) {
+        let l0 = m.scene.plate.spacing;
+        let plane = SectionPlane::lattice_layer(m.scene.motion.origin(s.time).y, l0);
+        let speed: Vec<f64> = s.vel.iter().map(|u| u.norm()).collect();
+        let name = m.scene.tool.probe.name();
+        let title_t = format!(
+            "temperature, {name}, t = {:.3} s (section through the tool axis)",
+            s.time
+        );
+        let img = SectionImage {
+            title: &title_t,
+            positions: &s.pos,
+            values: &s.temp,
+            label: "T (K)",
+            range: Some((ambient, t_hi)),
+            velocities: None,
+            arrow_every: 1,
+            include: None,
+            axis_labels: ["x along the weld (mm)", "z (mm)"],
+            colours: Default::default(),
+        };
+        render_section(
+            Path::new(&format!("docs/fsw/{tag}_temperature.png")),
+            &img,
+            &plane,
+        )?;
+        let title_u = format!(
+            "speed and velocity, {name}, t = {:.3} s (section through the tool axis)",
+            s.time
+        );
+        let img = SectionImage {
+            title: &title_u,
+            values: &speed,
+            label: "|u| (m/s)",
+            range: Some((0.0, u_hi)),
+            velocities: Some(&s.vel),
+            arrow_every: 2,
+            ..img
+        };
+        render_section(
+            Path::new(&format!("docs/fsw/{tag}_speed.png")),
+            &img,
+            &plane,
+        )?;
+    }
+    Ok(())
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let (d1, d2) = match args.as_slice() {
@@ -453,12 +577,49 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     writeln!(md, "| highest temperature of any particle at any output step (K) | below the solidus 916 K | {:.0} | {:.0} |", series_max(&models[0])?, series_max(&models[1])?)?;
     writeln!(md, "\nThe peak-temperature series is spiky (`series.png`): single particles next to the tool reach several hundred kelvin above their neighbours for a few output steps and cool again. Probably a particle squeezed against the tool gets a large spurious strain rate and with it a burst of plastic heat (not traced here); in Model 2 one such spike passes the solidus. The conducted heat into the tool turns negative after about 0.2 s because the tool's first layer receives its share of the contact heating (the runs predate the `tool_contact_heat_W` column that now reports it). The percentile row is the robust figure.")?;
+    let states = [final_state(&models[0].dir)?, final_state(&models[1].dir)?];
+    writeln!(md, "\n## Continuum at the end of the runs\n")?;
+    writeln!(md, "Last frame of each run (`fsw_case::diagnostics`' definitions: a void is a cell of the plate's `l0` lattice inside the initial workpiece envelope, below the local free surface and off the tool, holding no particle; a hole is a void whose centre lies farther than {HOLE_RADIUS_OVER_L0} `l0` from every particle, which a regular lattice of any orientation never leaves; `behind the probe` is the part between the axis's start and the probe's trailing edge within a shoulder radius of the weld line).\n")?;
+    writeln!(
+        md,
+        "| measure | {} | {} |",
+        models[0].label, models[1].label
+    )?;
+    writeln!(md, "|---|---|---|")?;
+    let c = [
+        continuum(&states[0], &models[0].scene)?,
+        continuum(&states[1], &models[1].scene)?,
+    ];
+    let work =
+        |m: &Model| m.scene.plate.length * m.scene.plate.width * m.scene.plate.thickness * 1e9;
+    for (k, label) in [
+        "void volume (mm^3)",
+        "hole volume (mm^3)",
+        "void volume behind the probe (mm^3)",
+        "hole volume behind the probe (mm^3)",
+    ]
+    .iter()
+    .enumerate()
+    {
+        writeln!(
+            md,
+            "| {label} | {:.2} ({:.2} % of the plate) | {:.2} ({:.2} %) |",
+            c[0][k],
+            100.0 * c[0][k] / work(&models[0]),
+            c[1][k],
+            100.0 * c[1][k] / work(&models[1])
+        )?;
+    }
+    let spike_max = |m: &Model| -> f64 {
+        column(&m.dir, "spike_indicator_K")
+            .map_or(f64::NAN, |v| v.into_iter().fold(f64::MIN, f64::max))
+    };
+    writeln!(md, "| spike indicator (highest T - 99.9th percentile), largest over the outputs (K) | {:.1} | {:.1} |", spike_max(&models[0]), spike_max(&models[1]))?;
+    render_sections(&models, &states)?;
     for (m, tag) in models.iter().zip(["model1", "model2"]) {
-        for pic in ["temperature", "speed", "series"] {
-            let from = m.dir.join(format!("{pic}.png"));
-            if from.exists() {
-                std::fs::copy(&from, format!("docs/fsw/{tag}_{pic}.png"))?;
-            }
+        let from = m.dir.join("series.png");
+        if from.exists() {
+            std::fs::copy(&from, format!("docs/fsw/{tag}_series.png"))?;
         }
     }
     writeln!(
