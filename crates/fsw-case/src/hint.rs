@@ -112,6 +112,10 @@ mod tests {
                 particle: 1,
                 speed: 1.0,
                 limit: 0.5,
+                predicted_speed: 0.1,
+                correction_speed: 0.9,
+                nearest_over_l0: 0.3,
+                free_surface: false,
             },
         };
         assert!(e.hint().unwrap().contains("time.dt_s"));

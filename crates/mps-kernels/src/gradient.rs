@@ -171,7 +171,8 @@ impl<const D: usize, S: GradientScheme<D>> GradientScheme<D> for MinimumValue<S>
 /// 1996): `g_ij = C_i (1/n0) r_ij w_ij / |r_ij|^2` with
 /// `C_i = [(1/n0) sum_j w_ij r_ij r_ij^T / |r_ij|^2]^{-1}`. Exact for linear fields; first-order
 /// accurate on disordered particles. Rows whose moment matrix is singular (isolated particles,
-/// a one-sided free surface) fall back to the standard stencil.
+/// a one-sided free surface) or too ill-conditioned (`||C_i||_F |tr M_i| >= 100`, a few nearly
+/// coplanar neighbours, see [`MAX_CORRECTION_CONDITION`]) fall back to the standard stencil.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct CorrectedGradient;
 

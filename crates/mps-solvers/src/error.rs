@@ -39,10 +39,13 @@ pub enum StepError {
         /// Which quantity (`"predicted velocity u*"`, `"density rho"`, ...).
         quantity: &'static str,
     },
-    /// A particle moved faster than the runaway limit.
+    /// A particle moved faster than the runaway limit; the message says what was found (which
+    /// stage gave it the speed, how close its nearest neighbour is, whether it is on the free
+    /// surface) and what to try for that finding.
     #[error(
         "step {step}: particle {particle} reached speed {speed:.4e} m/s above the runaway limit \
-         {limit:.4e} m/s: reduce dt, enable anti-penetration, or raise the limit"
+         {limit:.4e} m/s; {}",
+        runaway_diagnosis(*.predicted_speed, *.correction_speed, *.nearest_over_l0, *.free_surface)
     )]
     Runaway {
         /// Index of the step (0-based).
@@ -53,6 +56,15 @@ pub enum StepError {
         speed: f64,
         /// The limit (m/s).
         limit: f64,
+        /// Its speed after the viscous prediction, before the pressure correction (m/s).
+        predicted_speed: f64,
+        /// The speed the pressure correction added, `|dt/rho grad P|` (m/s).
+        correction_speed: f64,
+        /// Distance to its nearest neighbour at the pressure solve, in `l0` (infinite when it
+        /// has none within the effective radius).
+        nearest_over_l0: f64,
+        /// Whether it was a free-surface (`P = 0`) particle of the pressure solve.
+        free_surface: bool,
     },
     /// An incompressible (zero compressibility) fluid with no free-surface particle: the PPE
     /// has no pressure reference, so no pressure could be computed.
@@ -127,4 +139,35 @@ pub(crate) fn check_positive(name: &'static str, value: f64) -> Result<(), StepE
             hint: "must be finite and > 0",
         })
     }
+}
+
+/// What a runaway particle's figures point at, and what to try (the message of
+/// [`StepError::Runaway`]).
+fn runaway_diagnosis(
+    predicted: f64,
+    correction: f64,
+    nearest_over_l0: f64,
+    surface: bool,
+) -> String {
+    let nearest = if nearest_over_l0.is_finite() {
+        format!("nearest neighbour at {nearest_over_l0:.2} l0")
+    } else {
+        "no neighbour within the effective radius (it has left the fluid)".to_string()
+    };
+    let found = format!(
+        "found: speed {predicted:.3e} m/s after the viscous prediction, {correction:.3e} m/s added \
+         by the pressure correction, {nearest}{}",
+        if surface { ", on the free surface" } else { "" }
+    );
+    let advice = if correction > predicted && nearest_over_l0 < 0.5 {
+        "two particles nearly coincide and the pressure gradient between them drives them apart: \
+         keep particles apart (a regularisation: collision or shifting) and reduce dt"
+    } else if correction > predicted {
+        "the pressure correction drove it: reduce dt, lower the PPE source's relaxation gamma, or \
+         add compressibility"
+    } else {
+        "the viscous prediction (body force, wall velocity, viscosity) already gave it the speed: \
+         check the prescribed wall velocities and body force, and reduce dt"
+    };
+    format!("{found}; {advice}")
 }

@@ -52,8 +52,8 @@ pub use regularisation::{
     Regularisation, RegularisationStats, ShiftCoefficient,
 };
 pub use step::{
-    set_wall_velocities, DivergenceScheme, SemiImplicitStep, StageSeconds, StaticWalls, StepConfig,
-    StepContexts, StepReport, TimeStepControl, WallMotion, WallVelocity,
+    set_wall_velocities, DivergenceScheme, SemiImplicitStep, SlidingWall, StageSeconds,
+    StaticWalls, StepConfig, StepContexts, StepReport, TimeStepControl, WallMotion, WallVelocity,
 };
 pub use surface::{SecondaryCriterion, SurfaceDetection};
 pub use viscous::{

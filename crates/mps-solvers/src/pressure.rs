@@ -65,6 +65,23 @@ pub trait PressureSource: Sync {
     }
 }
 
+/// A source chosen at run time: `Box<dyn PressureSource + Send>` is itself a source, so a
+/// step's source type parameter can be a boxed one (read from a configuration file, say).
+impl PressureSource for Box<dyn PressureSource + Send> {
+    fn needs_divergence(&self) -> bool {
+        (**self).needs_divergence()
+    }
+    fn source(&self, i: usize, input: &SourceInput<'_>) -> f64 {
+        (**self).source(i, input)
+    }
+    fn name(&self) -> &'static str {
+        (**self).name()
+    }
+    fn validate(&self) -> Result<(), StepError> {
+        (**self).validate()
+    }
+}
+
 fn check_relaxation(gamma: f64) -> Result<(), StepError> {
     if gamma.is_finite() && gamma >= 0.0 {
         Ok(())

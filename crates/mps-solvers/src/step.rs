@@ -123,6 +123,30 @@ where
     }
 }
 
+/// Walls that keep their place while their surface moves tangentially: the velocity
+/// `f(t, i, x) -> u` (s, particle index, m -> m/s) enters the viscous and pressure terms as a
+/// wall velocity, but the particles never move (a lid-driven cavity's lid, a cylinder turning in
+/// place, a belt). [`WallVelocity`] instead moves the walls with their velocity. The velocity
+/// should be tangential to the wall: a normal component pushes fluid through a wall that stays.
+///
+/// No-slip lies on the first wall layer (the channel validation's convention), so give the
+/// first layer the surface's velocity; with `D = 2`, a cylinder of centre `c` turning at
+/// `omega` (rad/s) in place is `SlidingWall(|_, _, x| omega * Vector2::new(-(x.y - c.y), x.x - c.x))`.
+#[derive(Debug, Clone, Copy)]
+pub struct SlidingWall<F>(pub F);
+
+impl<const D: usize, F> WallMotion<D> for SlidingWall<F>
+where
+    F: Fn(f64, usize, &SVector<f64, D>) -> SVector<f64, D> + Sync,
+{
+    fn velocity(&self, t: f64, i: usize, x: &SVector<f64, D>) -> SVector<f64, D> {
+        (self.0)(t, i, x)
+    }
+    fn advance(&self, _t: f64, _dt: f64, _i: usize, x: &SVector<f64, D>) -> SVector<f64, D> {
+        *x
+    }
+}
+
 /// How the time step is chosen.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum TimeStepControl {
@@ -805,11 +829,21 @@ where
             if p.kind[i] == ParticleKind::Fluid {
                 let speed = p.velocity[i].norm();
                 if speed > limit {
+                    let list = self.neighbors.last_current();
+                    let nearest = list
+                        .neighbor_distances(i)
+                        .iter()
+                        .copied()
+                        .fold(f64::INFINITY, f64::min);
                     return Err(StepError::Runaway {
                         step: self.step,
                         particle: i,
                         speed,
                         limit,
+                        predicted_speed: (p.velocity[i] - self.du[i]).norm(),
+                        correction_speed: self.du[i].norm(),
+                        nearest_over_l0: nearest / cfg.l0,
+                        free_surface: self.surface.get(i).copied().unwrap_or(false),
                     });
                 }
                 max_speed = max_speed.max(speed);

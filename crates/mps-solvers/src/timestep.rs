@@ -1,5 +1,7 @@
-//! Time-step limits: the advective CFL limit and the explicit viscous (diffusion) limit (the
-//! step's own chooser, `TimeStepControl`, applies them).
+//! Time-step limits: the advective CFL limit and the explicit viscous (diffusion) limit, for
+//! callers that choose their own step. [`SemiImplicitStep`](crate::SemiImplicitStep) chooses
+//! its step from its [`TimeStepControl`](crate::TimeStepControl) with its own Courant formula,
+//! and [`ExplicitViscosity`](crate::ExplicitViscosity) checks the diffusion limit every step.
 //!
 //! # CFL (advection) limit
 //! `dt <= C l0 / u_max` with the Courant number `C` ([`DEFAULT_COURANT`] = 0.2), `l0` the

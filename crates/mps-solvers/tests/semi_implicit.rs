@@ -180,13 +180,35 @@ fn non_finite_state_is_a_typed_error() {
         }) => assert_eq!(particle, i),
         other => panic!("unexpected {other:?}"),
     }
-    // A runaway particle.
+    // A runaway particle: the message says the speed came before the pressure correction
+    // (no viscosity here: it was given), and what to check for that.
     p.velocity[i].y = 0.0;
     p.velocity[i].x = 1e3;
-    assert!(matches!(
-        step.step(&mut p),
-        Err(StepError::Runaway { particle, .. }) if particle == i
-    ));
+    let e = step.step(&mut p).unwrap_err();
+    match &e {
+        StepError::Runaway {
+            particle,
+            predicted_speed,
+            correction_speed,
+            nearest_over_l0,
+            ..
+        } => {
+            assert_eq!(*particle, i);
+            assert!(*predicted_speed > *correction_speed);
+            // It left its neighbours behind in one step.
+            assert!(nearest_over_l0.is_infinite());
+        }
+        other => panic!("unexpected {other:?}"),
+    }
+    let msg = e.to_string();
+    assert!(
+        msg.contains("found:") && msg.contains("no neighbour"),
+        "{msg}"
+    );
+    assert!(
+        msg.contains("check the prescribed wall velocities"),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -261,6 +283,40 @@ fn moving_wall_and_mixed_source_run_and_are_deterministic() {
     assert!(
         mean_u > 0.0,
         "fluid should be dragged by the moving walls: {mean_u}"
+    );
+}
+
+#[test]
+fn sliding_walls_drag_the_fluid_and_stay_in_place() {
+    // The walls of an open box slide along x at 0.1 m/s without moving: the fluid is dragged,
+    // the wall particles keep their positions bitwise.
+    let l0 = 0.02;
+    let mut p = Particles::<2>::tank(l0, [8, 10], [8, 6], 2, 2).unwrap();
+    let start = p.position.clone();
+    let mut step = SemiImplicitStep::new(
+        config(l0, 1e-3),
+        InverseDistance,
+        ExplicitViscosity::uniform(p.len(), RHO * 1e-6),
+        // The source chosen at run time, boxed.
+        Box::new(MixedSource::default()) as Box<dyn PressureSource + Send>,
+        MinimumValue(StandardGradient),
+        Pcg::ic0(SolverSettings::default()),
+        SlidingWall(|_t: f64, _i: usize, _x: &SVector<f64, 2>| Vector2::new(0.1, 0.0)),
+    )
+    .unwrap();
+    for _ in 0..50 {
+        step.step(&mut p).unwrap();
+    }
+    for i in (0..p.len()).filter(|&i| p.kind[i].is_fixed()) {
+        assert_eq!(p.position[i], start[i], "wall particle {i} moved");
+    }
+    let fluid: Vec<usize> = (0..p.len())
+        .filter(|&i| p.kind[i] == ParticleKind::Fluid)
+        .collect();
+    let mean_u = fluid.iter().map(|&i| p.velocity[i].x).sum::<f64>() / fluid.len() as f64;
+    assert!(
+        mean_u > 1e-3,
+        "fluid should be dragged by the sliding walls: {mean_u}"
     );
 }
 

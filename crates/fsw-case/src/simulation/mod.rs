@@ -8,7 +8,8 @@
 //!    [`SemiImplicitStep`] with [`ImplicitViscosity`] at the per-particle dynamic viscosity
 //!    `eta_i^k` (harmonic-mean coupling), the PPE with the source of
 //!    [`FswPressureSource`] (default mixed) and the
-//!    material's compressibility `1/K` on the diagonal, the [`MinimumValue`] pressure
+//!    compressibility [`FswPhysics::compressibility`] (default aluminium's `1/K`) on the
+//!    diagonal, the [`MinimumValue`] pressure
 //!    gradient; the tool particles are walls with the prescribed velocity of
 //!    [`ToolKinematics`] (rigid motion plus the thread velocity on the probe's lateral face)
 //!    and move by the exact rigid motion; the plate's edges are walls at rest (clamped);
@@ -18,7 +19,8 @@
 //!    Sellars–Tegart `eta = sigma / (3 epsdot)` for the paper's case) on every particle (fluid
 //!    and walls alike, so the wall coupling `eta_ij` is the harmonic mean of two evaluations
 //!    of the same law);
-//! 3. heat (when on): the plastic heat `Q_i = 0.9 * 3 eta_i epsdot_i^2` (`= 0.9 sigma epsdot`)
+//! 3. heat (when on): the plastic heat `Q_i = beta * 3 eta_i epsdot_i^2` (`= beta sigma epsdot`,
+//!    `beta` = 0.9 by default, the scene key `material.heat_fraction`)
 //!    on workpiece particles and, at half weight, on the first wall layer (see *Interface*
 //!    below), conduction with the harmonic-mean conductivity between all
 //!    particles (tool and workpiece), air convection `h (T - T_inf) / l0` on particles the step

@@ -227,7 +227,7 @@ impl ParticleShifting {
                 });
                 let norm = a.norm();
                 if norm > NORMAL_FLOOR * ctx_n.n0() {
-                    let normal = a / norm;
+                    let normal = -a / norm;
                     d -= normal * normal.dot(&d);
                 }
             }
