@@ -120,8 +120,11 @@ impl<const D: usize> Particles<D> {
     ///   height.
     ///
     /// The inner wall surface lies half a spacing outside the outermost fluid node, at
-    /// `x = -l0/2`. With `fluid_nodes = [11, 21]`, `tank_nodes = [41, 25]` and `l0 = 0.025` this
-    /// is the MPS-Basic dam break (231 fluid, 190 wall, 206 dummy particles).
+    /// `x = -l0/2`. With wall particles at their prescribed velocity, no-slip holds on the
+    /// **first wall layer** (at `k = -1`), not on that surface: the flow domain reaches half a
+    /// cell into the walls (the channel validation, `docs/viscous_validation.md`). With
+    /// `fluid_nodes = [11, 21]`, `tank_nodes = [41, 25]` and `l0 = 0.025` this is the MPS-Basic
+    /// dam break (231 fluid, 190 wall, 206 dummy particles).
     pub fn tank(
         l0: f64,
         tank_nodes: [usize; D],
@@ -129,12 +132,76 @@ impl<const D: usize> Particles<D> {
         wall_layers: usize,
         dummy_layers: usize,
     ) -> Result<Self, StepError> {
+        Self::walled_box(
+            l0,
+            tank_nodes,
+            fluid_nodes,
+            wall_layers,
+            dummy_layers,
+            Walls::Tank,
+        )
+    }
+
+    /// A closed box full of fluid: `interior_nodes[a]` fluid nodes `0 <= k_a < interior_nodes[a]`
+    /// on every axis, surrounded on **every** side (the top too) by `wall_layers` wall and
+    /// `dummy_layers` dummy layers, as [`tank`](Self::tank) builds them. No particle is on a
+    /// free surface: give the pressure equation a reference (a compressibility, or one fixed
+    /// pressure) or it refuses the closed domain. A lid-driven cavity is this box with the top
+    /// walls sliding ([`SlidingWall`](crate::SlidingWall)); no-slip holds on the first wall
+    /// layer.
+    pub fn closed_box(
+        l0: f64,
+        interior_nodes: [usize; D],
+        wall_layers: usize,
+        dummy_layers: usize,
+    ) -> Result<Self, StepError> {
+        Self::walled_box(
+            l0,
+            interior_nodes,
+            interior_nodes,
+            wall_layers,
+            dummy_layers,
+            Walls::Closed,
+        )
+    }
+
+    /// A fluid slab between a floor and a ceiling: `nodes[a]` fluid nodes on every axis, with
+    /// `wall_layers` wall and `dummy_layers` dummy layers below `k_{D-1} = 0` and above
+    /// `k_{D-1} = nodes[D-1] - 1`, and nothing beside it: the horizontal axes are meant to be
+    /// periodic ([`StepConfig::periodic`](crate::StepConfig::periodic) with period
+    /// `nodes[a] l0`). Plane Couette flow is this slab with the ceiling sliding; no-slip holds
+    /// on the first wall layer, so the gap is `(nodes[D-1] + 1) l0` between the two first wall
+    /// layers.
+    pub fn slab(
+        l0: f64,
+        nodes: [usize; D],
+        wall_layers: usize,
+        dummy_layers: usize,
+    ) -> Result<Self, StepError> {
+        Self::walled_box(
+            l0,
+            nodes,
+            nodes,
+            wall_layers,
+            dummy_layers,
+            Walls::FloorAndCeiling,
+        )
+    }
+
+    fn walled_box(
+        l0: f64,
+        tank_nodes: [usize; D],
+        fluid_nodes: [usize; D],
+        wall_layers: usize,
+        dummy_layers: usize,
+        walls: Walls,
+    ) -> Result<Self, StepError> {
         check_positive("l0", l0)?;
         if D < 2 {
             return Err(StepError::InvalidParameter {
                 name: "D",
                 value: format!("{D}"),
-                hint: "a tank needs at least two dimensions",
+                hint: "a tank, box or slab needs at least two dimensions",
             });
         }
         for a in 0..D {
@@ -147,10 +214,21 @@ impl<const D: usize> Particles<D> {
             }
         }
         let layers = (wall_layers + dummy_layers) as i64;
-        let lo = [-layers; D];
+        // Which sides of axis `a` carry walls: (below 0, above the interior).
+        let walled = |a: usize| -> (bool, bool) {
+            let vertical = a + 1 == D;
+            match walls {
+                Walls::Tank => (true, !vertical),
+                Walls::Closed => (true, true),
+                Walls::FloorAndCeiling => (vertical, vertical),
+            }
+        };
+        let mut lo = [0i64; D];
         let mut hi = [0i64; D];
         for a in 0..D {
-            hi[a] = tank_nodes[a] as i64 + if a + 1 < D { layers } else { 0 };
+            let (below, above) = walled(a);
+            lo[a] = if below { -layers } else { 0 };
+            hi[a] = tank_nodes[a] as i64 + if above { layers } else { 0 };
         }
         let mut p = Self::new();
         let mut k = lo;
@@ -161,7 +239,7 @@ impl<const D: usize> Particles<D> {
             for a in 0..D {
                 let d = if k[a] < 0 {
                     -k[a]
-                } else if a + 1 < D && k[a] >= tank_nodes[a] as i64 {
+                } else if k[a] >= tank_nodes[a] as i64 {
                     k[a] - tank_nodes[a] as i64 + 1
                 } else {
                     0
@@ -197,9 +275,113 @@ impl<const D: usize> Particles<D> {
     }
 }
 
+impl Particles<2> {
+    /// A 2-D annulus of fluid between radii `r_inner < r_outer` (m) about the origin, on the
+    /// cell-centred lattice `x = (k + 1/2) l0`: fluid where `r_inner <= |x| < r_outer`,
+    /// `wall_layers` rings of wall particles (then `dummy_layers` of dummies) inside
+    /// `r_inner` and outside `r_outer`, each ring one spacing thick. No-slip holds on the first
+    /// wall layer, about half a spacing inside the radii: the circular-Couette check
+    /// (`fsw-case`'s `tests/fsw_checks.rs`) takes the walls' radii there. A turning inner
+    /// cylinder is the inner walls with a [`SlidingWall`](crate::SlidingWall) velocity
+    /// `omega (-y, x)`.
+    pub fn annulus(
+        l0: f64,
+        r_inner: f64,
+        r_outer: f64,
+        wall_layers: usize,
+        dummy_layers: usize,
+    ) -> Result<Self, StepError> {
+        check_positive("l0", l0)?;
+        if !(r_inner.is_finite() && r_inner >= 0.0 && r_outer.is_finite() && r_outer > r_inner + l0)
+        {
+            return Err(StepError::InvalidParameter {
+                name: "r_inner/r_outer",
+                value: format!("{r_inner} / {r_outer}"),
+                hint: "the radii must be finite with 0 <= r_inner and r_outer > r_inner + l0",
+            });
+        }
+        let layers = (wall_layers + dummy_layers) as f64;
+        let reach = r_outer + layers * l0;
+        let n = (reach / l0).ceil() as i64 + 1;
+        let mut p = Self::new();
+        for j in -n..n {
+            for i in -n..n {
+                let x = SVector::<f64, 2>::new((i as f64 + 0.5) * l0, (j as f64 + 0.5) * l0);
+                let r = x.norm();
+                // Layers outside the fluid ring, counted in spacings (1 = first wall layer).
+                let outside = if r < r_inner {
+                    ((r_inner - r) / l0).ceil()
+                } else if r >= r_outer {
+                    ((r - r_outer) / l0).floor() + 1.0
+                } else {
+                    0.0
+                };
+                let kind = if outside == 0.0 {
+                    Some(ParticleKind::Fluid)
+                } else if outside <= wall_layers as f64 {
+                    Some(ParticleKind::Wall)
+                } else if outside <= layers {
+                    Some(ParticleKind::Dummy)
+                } else {
+                    None
+                };
+                if let Some(kind) = kind {
+                    p.push(kind, x, SVector::zeros());
+                }
+            }
+        }
+        Ok(p)
+    }
+}
+
+/// Which sides of a lattice box carry walls.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Walls {
+    /// Floor and side walls (an open tank).
+    Tank,
+    /// Every side.
+    Closed,
+    /// Floor and ceiling only (periodic horizontal axes).
+    FloorAndCeiling,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn closed_box_slab_and_annulus_counts() {
+        // 4 x 3 fluid nodes, one wall layer and one dummy layer on every side: 8 x 7 in all.
+        let p = Particles::<2>::closed_box(0.1, [4, 3], 1, 1).unwrap();
+        assert_eq!(p.count(ParticleKind::Fluid), 12);
+        assert_eq!(p.count(ParticleKind::Wall), 6 * 5 - 12);
+        assert_eq!(p.count(ParticleKind::Dummy), 8 * 7 - 6 * 5);
+        assert!(p.validate().is_ok());
+        // A 3-D slab of 5 x 4 x 3 fluid nodes: two wall layers below and above, none beside.
+        let p = Particles::<3>::slab(0.1, [5, 4, 3], 2, 0).unwrap();
+        assert_eq!(p.count(ParticleKind::Fluid), 60);
+        assert_eq!(p.count(ParticleKind::Wall), 5 * 4 * 4);
+        assert_eq!(p.count(ParticleKind::Dummy), 0);
+        let zs: Vec<f64> = p.position.iter().map(|x| x[2]).collect();
+        assert!(zs.iter().all(|z| (-0.2 - 1e-12..=0.4 + 1e-12).contains(z)));
+        // Annulus: the fluid area is close to pi (r2^2 - r1^2), walls inside and outside.
+        let (l0, r1, r2) = (0.05, 1.0, 2.0);
+        let p = Particles::<2>::annulus(l0, r1, r2, 2, 1).unwrap();
+        let area = p.count(ParticleKind::Fluid) as f64 * l0 * l0;
+        let exact = std::f64::consts::PI * (r2 * r2 - r1 * r1);
+        assert!((area / exact - 1.0).abs() < 0.01, "{area} vs {exact}");
+        for (x, k) in p.position.iter().zip(&p.kind) {
+            let r = x.norm();
+            match k {
+                ParticleKind::Fluid => assert!((r1..r2).contains(&r)),
+                ParticleKind::Wall => {
+                    assert!(r < r1 && r >= r1 - 2.0 * l0 || r >= r2 && r < r2 + 2.0 * l0)
+                }
+                ParticleKind::Dummy => assert!(r < r1 - 2.0 * l0 || r >= r2 + 2.0 * l0),
+            }
+        }
+        assert!(Particles::<2>::annulus(l0, 1.0, 1.01, 2, 1).is_err());
+    }
 
     #[test]
     fn mps_basic_counts() {

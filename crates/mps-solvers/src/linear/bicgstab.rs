@@ -2,7 +2,9 @@
 
 use super::dot::{axpy, axpy_norm2, bicgstab_direction, dot_unchecked, residual_from_product};
 use super::precond::{Identity, Jacobi, Preconditioner};
-use super::solver::{check_dims, ensure_len, first_non_finite, reported_tolerance, rhs_norm};
+use super::solver::{
+    check_dims, ensure_len, first_non_finite, ready_preconditioner, reported_tolerance, rhs_norm,
+};
 use super::{BreakdownKind, LinearOperator, LinearSolver, SolveStats, SolverError, SolverSettings};
 use std::time::Instant;
 
@@ -95,10 +97,7 @@ impl<P: Preconditioner> LinearSolver for BiCgStab<P> {
     ) -> Result<SolveStats, SolverError> {
         let start = Instant::now();
         let n = check_dims(op, b, x)?;
-        self.settings.validate()?;
-        if self.precond.dim() != Some(n) {
-            self.precond.setup(op)?;
-        }
+        ready_preconditioner(op, n, &self.settings, &mut self.precond)?;
         let Some(b_norm) = rhs_norm(b, x)? else {
             return Ok(SolveStats::trivial(start));
         };

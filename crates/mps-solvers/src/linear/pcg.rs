@@ -4,7 +4,8 @@ use super::dot::{cg_update, dot_unchecked, residual_from_product, xpby};
 use super::multi::{self, MAX_K};
 use super::precond::{Identity, Jacobi, Preconditioner};
 use super::solver::{
-    check_dims, check_multi_dims, ensure_len, first_non_finite, reported_tolerance, rhs_norm,
+    check_dims, check_multi_dims, ensure_len, first_non_finite, ready_preconditioner,
+    reported_tolerance, rhs_norm,
 };
 use super::Ic0;
 use super::{LinearOperator, LinearSolver, SolveStats, SolverError, SolverSettings};
@@ -106,10 +107,7 @@ impl<P: Preconditioner> LinearSolver for Pcg<P> {
     ) -> Result<SolveStats, SolverError> {
         let start = Instant::now();
         let n = check_dims(op, b, x)?;
-        self.settings.validate()?;
-        if self.precond.dim() != Some(n) {
-            self.precond.setup(op)?;
-        }
+        ready_preconditioner(op, n, &self.settings, &mut self.precond)?;
         let Some(b_norm) = rhs_norm(b, x)? else {
             return Ok(SolveStats::trivial(start));
         };
@@ -227,10 +225,7 @@ impl<P: Preconditioner> LinearSolver for Pcg<P> {
     ) -> Result<(), SolverError> {
         let start = Instant::now();
         let n = check_multi_dims(op, b, x, k, stats.len())?;
-        self.settings.validate()?;
-        if self.precond.dim() != Some(n) {
-            self.precond.setup(op)?;
-        }
+        ready_preconditioner(op, n, &self.settings, &mut self.precond)?;
         let b_norm2 = multi::dots(b, b, k);
         let mut thr = [0.0; MAX_K];
         let mut b_norm = [0.0; MAX_K];

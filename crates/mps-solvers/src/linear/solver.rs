@@ -124,7 +124,6 @@ pub(crate) fn check_dims(
     Ok(n)
 }
 
-/// Resizes a workspace vector to `n` (allocating only when `n` grows beyond its capacity).
 /// Checks the lengths of a `k`-component solve; returns the dimension.
 pub(crate) fn check_multi_dims(
     op: &dyn LinearOperator,
@@ -151,6 +150,23 @@ pub(crate) fn check_multi_dims(
     Ok(n)
 }
 
+/// What every preconditioned Krylov solve does before its first iteration, once the lengths
+/// are checked: validates `settings` and sets `precond` up for `op` when it was set up for
+/// another dimension (or never).
+pub(crate) fn ready_preconditioner<P: super::Preconditioner>(
+    op: &dyn LinearOperator,
+    n: usize,
+    settings: &SolverSettings,
+    precond: &mut P,
+) -> Result<(), SolverError> {
+    settings.validate()?;
+    if precond.dim() != Some(n) {
+        precond.setup(op)?;
+    }
+    Ok(())
+}
+
+/// Resizes a workspace vector to `n` (allocating only when `n` grows beyond its capacity).
 pub(crate) fn ensure_len(v: &mut Vec<f64>, n: usize) {
     if v.len() != n {
         v.clear();
