@@ -2,10 +2,10 @@
 //! (`x`, `y`) and, in 3-D, in side view (`x`, `z`), coloured by the joint side they started on,
 //! with the probe's outline at the end of the run. Written atomically.
 
-use super::atomic::{commit_temporary, temporary_sibling};
-use super::chart::{draw_err, register_bundled_font};
-use super::OutputError;
 use crate::scene::JointSide;
+use mps_io::atomic::{commit_temporary, temporary_sibling};
+use mps_io::chart::{draw_err, register_bundled_font};
+use mps_io::OutputError;
 use nalgebra::Vector3;
 use plotters::prelude::*;
 use std::path::Path;

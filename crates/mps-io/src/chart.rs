@@ -1,13 +1,13 @@
 //! PNG charts drawn with plotters' bitmap backend and a bundled font (DejaVu Sans), so that
 //! they render on a fresh machine with nothing installed beyond cargo.
 
-use super::atomic::{commit_temporary, temporary_sibling};
-use super::OutputError;
+use crate::atomic::{commit_temporary, temporary_sibling};
+use crate::OutputError;
 use plotters::prelude::*;
 use std::path::Path;
 use std::sync::Once;
 
-static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
 
 /// Registers the bundled font as plotters' `sans-serif` family (idempotent).
@@ -49,7 +49,7 @@ pub(crate) const COLORS: [RGBColor; 8] = [
 ];
 
 /// Maps a plotters error to [`OutputError::Draw`] naming the file.
-pub(crate) fn draw_err<E: std::fmt::Debug>(path: &Path) -> impl Fn(E) -> OutputError + '_ {
+pub fn draw_err<E: std::fmt::Debug>(path: &Path) -> impl Fn(E) -> OutputError + '_ {
     move |e| OutputError::Draw {
         path: path.display().to_string(),
         message: format!("{e:?}"),

@@ -42,7 +42,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 /// Finishes a file drawn into the temporary sibling `tmp` of `path`: renames it over `path` when
 /// drawing succeeded (`drawn` is `Ok`), removes it otherwise, so that a failed drawing leaves
 /// neither a half-written `path` nor a stray temporary file.
-pub(crate) fn commit_temporary(
+pub fn commit_temporary(
     tmp: &Path,
     path: &Path,
     drawn: Result<(), super::OutputError>,

@@ -3,8 +3,8 @@
 //!
 //! Binary appended data keeps files small and fast to write; 2-D data is written with `z = 0`.
 
-use super::atomic::write_atomic;
-use super::OutputError;
+use crate::atomic::write_atomic;
+use crate::OutputError;
 use nalgebra::SVector;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};

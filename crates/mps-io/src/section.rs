@@ -14,9 +14,9 @@
 //! - **squares**: the particles of the slab `|y - y0| <= half_width` drawn as squares of
 //!   `1.1 spacing`, which shows the particle arrangement itself (crowding, seams).
 
-use super::atomic::{commit_temporary, temporary_sibling};
-use super::chart::{draw_err, register_bundled_font};
-use super::OutputError;
+use crate::atomic::{commit_temporary, temporary_sibling};
+use crate::chart::{draw_err, register_bundled_font};
+use crate::OutputError;
 use nalgebra::Vector3;
 use plotters::prelude::*;
 use std::path::Path;

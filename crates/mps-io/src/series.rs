@@ -1,8 +1,8 @@
 //! A CSV time series, one row per output step, rewritten atomically after every row so that an
 //! interrupted run leaves a complete file.
 
-use super::atomic::write_atomic;
-use super::OutputError;
+use crate::atomic::write_atomic;
+use crate::OutputError;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
