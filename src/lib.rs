@@ -7,8 +7,8 @@
 
 pub use fsw_case;
 pub use materials;
-pub use mps_kernels;
 pub use mps_io;
+pub use mps_kernels;
 pub use mps_solvers;
 
 pub use fsw_case::output;

@@ -55,7 +55,10 @@ use nalgebra::SVector;
 use rayon::prelude::*;
 use std::time::Instant;
 
+mod builder;
 mod resume;
+
+pub use builder::{DefaultStep, StepBuilder};
 
 /// Prescribed velocity of wall and dummy particles as a function of time (moving walls, the tool).
 pub trait WallMotion<const D: usize>: Sync {
