@@ -238,7 +238,7 @@ fn correction<const D: usize>(moment: &SMatrix<f64, D, D>) -> Option<SMatrix<f64
 }
 
 /// Least-squares gradient (LSMPS type A, Tamai & Koshizuka 2014) with monomials up to second
-/// order: `g_ij = (1/r_e) [M^{-1} p_j w_ij]_{0..d}` (see [`crate::least_squares`]). Exact for
+/// order: `g_ij = (1/r_e) [M^{-1} p_j w_ij]_{0..d}` (the `least_squares` module). Exact for
 /// quadratic fields, second-order accurate on disordered particles. Rows with a singular moment
 /// matrix fall back to [`CorrectedGradient`].
 #[derive(Debug, Clone, Copy, Default)]

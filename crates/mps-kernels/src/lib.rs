@@ -10,9 +10,9 @@
 //!   rebuilds only when particles have moved far enough; optional [`periodic`] boxes
 //!   ([`PeriodicBox`]: wrapped cells, minimum-image pairs);
 //! - [`density`]: number density `n_i`;
-//! - [`gradient`]: gradient schemes behind [`GradientScheme`] (standard, minimum-value,
+//! - [`gradient`](mod@gradient): gradient schemes behind [`GradientScheme`] (standard, minimum-value,
 //!   corrected, least squares);
-//! - [`laplacian`]: Laplacian schemes behind [`LaplacianScheme`] (standard, variable
+//! - [`laplacian`](mod@laplacian): Laplacian schemes behind [`LaplacianScheme`] (standard, variable
 //!   coefficient with harmonic means, least squares) and their assembled [`Stencil`]s;
 //! - [`vector_ops`]: divergence, velocity gradient, strain rate, equivalent strain rate.
 //!

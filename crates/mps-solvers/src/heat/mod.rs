@@ -9,7 +9,7 @@
 //! a_ij = (2 D / (lambda n0)) k_ij w_ij,   k_ij = 2 k_i k_j / (k_i + k_j)
 //! ```
 //!
-//! `a_ij` are the coefficients of [`VariableCoefficientLaplacian`] with the particle
+//! `a_ij` are the coefficients of [`VariableCoefficientLaplacian`](mps_kernels::VariableCoefficientLaplacian) with the particle
 //! conductivities, so tool and workpiece particles exchange heat through the harmonic mean,
 //! which is the series resistance of two half-spacings and conserves the flux across the
 //! contact. `a_ij = a_ji` (bitwise: the weight depends on `|r_ij|` and the harmonic mean is
@@ -44,7 +44,7 @@
 //! ```
 //!
 //! The matrix is symmetric positive definite (diagonally dominant with a positive diagonal), so
-//! it is solved with the [`linear`](crate::linear) layer (default [`Pcg`] with IC(0)); fixed
+//! it is solved with the [`linear`](crate::linear) layer (default [`Pcg`](crate::linear::Pcg) with IC(0)); fixed
 //! particles have `dT_j = 0`, so nothing is moved to the right-hand side beyond `R_i(T^n)`,
 //! which already holds their coupling. Solving for the increment rather than for `T^{n+1}` keeps
 //! the energy error of an inexact solve relative to the change per step, not to the stored

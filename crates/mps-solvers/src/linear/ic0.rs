@@ -49,7 +49,7 @@ const PIVOT_EPS: f64 = 1e-12;
 /// Rows per parallel task when copying the pattern.
 const ROWS_PER_TASK: usize = 512;
 
-/// IC(0) preconditioner `M = L L^T` (see the [module docs](self)).
+/// IC(0) preconditioner `M = L L^T` (see the module docs of `linear::ic0`).
 #[derive(Clone, Debug)]
 pub struct Ic0 {
     /// First relative diagonal shift tried after a failed pivot. Default `1e-3`.
