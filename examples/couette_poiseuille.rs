@@ -19,7 +19,6 @@ use mps_fsw::mps_solvers::timestep::lattice_viscous_rate;
 use mps_fsw::mps_solvers::viscous::channel::*;
 use mps_fsw::mps_solvers::viscous::*;
 use mps_fsw::output::write_atomic;
-use nalgebra::Vector2;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -63,25 +62,6 @@ impl Flow {
     }
 }
 
-fn table_error(
-    ch: &PeriodicChannel,
-    u: &[Vector2<f64>],
-    flow: Flow,
-    table: &[ProfileSample],
-    t: f64,
-) -> f64 {
-    let prof = ch.profile(u, 0.0, flow.top());
-    let (mut num, mut den) = (0.0, 0.0);
-    for s in table
-        .iter()
-        .filter(|s| s.t == t && s.y > 0.0 && s.y < H * (1.0 - 1e-9))
-    {
-        num += (interpolate(&prof, s.y) - s.u).powi(2);
-        den += s.u * s.u;
-    }
-    (num / den).sqrt()
-}
-
 struct Run {
     errors: Vec<(f64, f64)>,
     summary: RunSummary,
@@ -113,7 +93,7 @@ fn startup<V: ViscousTerm<2>>(
         total.max_iterations = total.max_iterations.max(s.max_iterations);
         total.seconds += s.seconds;
         t_now += steps as f64 * dt;
-        errors.push((t, table_error(ch, &u, flow, &table, t)));
+        errors.push((t, ch.table_error(&u, flow.top(), &table, t)));
     }
     Ok(Run {
         errors,

@@ -56,37 +56,6 @@ fn channel() -> PeriodicChannel {
     PeriodicChannel::new(H, ROWS, 4, 2.1).expect("channel")
 }
 
-/// Distinct tabulated times, in order (inf last).
-fn times(table: &[ProfileSample]) -> Vec<f64> {
-    let mut t: Vec<f64> = Vec::new();
-    for s in table {
-        if !t.contains(&s.t) {
-            t.push(s.t);
-        }
-    }
-    t
-}
-
-/// Relative L2 error vs the table at time `t` over the interior samples `0 < y < H`.
-fn table_error(
-    ch: &PeriodicChannel,
-    u: &[Vector2<f64>],
-    flow: Flow,
-    table: &[ProfileSample],
-    t: f64,
-) -> f64 {
-    let prof = ch.profile(u, 0.0, flow.top());
-    let (mut num, mut den) = (0.0, 0.0);
-    for s in table
-        .iter()
-        .filter(|s| s.t == t && s.y > 0.0 && s.y < H * (1.0 - 1e-9))
-    {
-        num += (interpolate(&prof, s.y) - s.u).powi(2);
-        den += s.u * s.u;
-    }
-    (num / den).sqrt()
-}
-
 #[test]
 fn series_solutions_match_the_tables() {
     for flow in [Flow::Poiseuille, Flow::Couette] {
@@ -114,13 +83,13 @@ fn startup_errors<V: ViscousTerm<2>>(
     let mut u = ch.initial_velocity(0.0, flow.top());
     let mut t_now = 0.0;
     let mut out = Vec::new();
-    for t in times(&table) {
+    for t in table_times(&table) {
         let target = if t.is_infinite() { 2.0 * H * H / NU } else { t };
         let steps = ((target - t_now) / dt).round() as usize;
         ch.advance(model, RHO, flow.gx(), dt, steps, &mut u)
             .expect("advance");
         t_now += steps as f64 * dt;
-        out.push((t, table_error(ch, &u, flow, &table, t)));
+        out.push((t, ch.table_error(&u, flow.top(), &table, t)));
     }
     out
 }
@@ -505,7 +474,7 @@ fn crank_nicolson_option_is_more_accurate_in_time() {
             .with_theta(theta);
         let mut u = ch.initial_velocity(0.0, V0);
         ch.advance(&mut im, RHO, 0.0, dt, 10, &mut u).expect("run");
-        errs.push(table_error(&ch, &u, Flow::Couette, &table, 0.0225));
+        errs.push(ch.table_error(&u, Flow::Couette.top(), &table, 0.0225));
     }
     eprintln!("Couette t=0.0225, l0=H/20, dt={dt:.2e}: rel L2 backward Euler {:.3e}, Crank-Nicolson {:.3e}", errs[0], errs[1]);
     assert!(errs[1] < errs[0]);

@@ -260,6 +260,28 @@ impl PeriodicChannel {
         (num / den).sqrt()
     }
 
+    /// Relative L2 error of the first column's `u_x` profile (walls at `bottom = 0` and `top`,
+    /// m/s) against the rows of a reference `table` at time `t` (s), over its interior samples
+    /// `0 < y < H`: `sqrt(sum (u(y_s) - u_s)^2 / sum u_s^2)` with `u(y_s)` interpolated linearly.
+    pub fn table_error(
+        &self,
+        u: &[Vector2<f64>],
+        top: f64,
+        table: &[ProfileSample],
+        t: f64,
+    ) -> f64 {
+        let prof = self.profile(u, 0.0, top);
+        let (mut num, mut den) = (0.0, 0.0);
+        for s in table
+            .iter()
+            .filter(|s| s.t == t && s.y > 0.0 && s.y < self.height * (1.0 - 1e-9))
+        {
+            num += (interpolate(&prof, s.y) - s.u).powi(2);
+            den += s.u * s.u;
+        }
+        (num / den).sqrt()
+    }
+
     /// Largest speed of the fluid particles (m/s); infinite if any is non-finite.
     pub fn max_fluid_speed(&self, u: &[Vector2<f64>]) -> f64 {
         self.column
@@ -274,6 +296,17 @@ impl PeriodicChannel {
             })
             .fold(0.0, f64::max)
     }
+}
+
+/// The distinct times (s) of a reference table, in the order they first appear.
+pub fn table_times(table: &[ProfileSample]) -> Vec<f64> {
+    let mut t: Vec<f64> = Vec::new();
+    for s in table {
+        if !t.contains(&s.t) {
+            t.push(s.t);
+        }
+    }
+    t
 }
 
 /// Linear interpolation of a profile `(y, value)` (sorted by `y`) at `y`.
