@@ -429,7 +429,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let last = |dir: &Path, col: &str| -> Result<f64, Box<dyn std::error::Error>> {
         Ok(column(dir, col)?.last().copied().unwrap_or(f64::NAN))
     };
-    let rows: [(&str, &str, bool); 9] = [
+    let rows: [(&str, &str, bool); 10] = [
         (
             "peak temperature of any particle at the end (K)",
             "peak_temperature_K",
@@ -463,6 +463,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         (
             "heat conducted into the tool, mean over t >= 0.62 s (W; the contact heat released in the tool's first layer is not in it)",
             "heat_into_tool_W",
+            true,
+        ),
+        (
+            "contact heat released in the tool's first layer, mean over t >= 0.62 s (W)",
+            "tool_contact_heat_W",
             true,
         ),
         (
@@ -501,7 +506,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "| energy closure: dissipation / omega M over t >= 0.62 s | {:.3} | {:.3} |",
         ratio[0], ratio[1]
     )?;
-    writeln!(md, "\nIn the FSW flow the dissipation computed from the corrected-gradient strain rate falls {:.0} % (Model 1) and {:.0} % (Model 2) short of `omega M`, against 2.5 % in the resolved circular-Couette check, so the 5 % closure of the issue holds there but not in these runs. The likely cause, not verified here (it needs a run at a finer spacing): the shear layers under the shoulder and at the probe are one to two spacings thick at `l0 = 0.5 mm`, and the corrected gradient over `r_e = 2.1 l0` smooths their peak, which lowers `epsdot^2` (a convex function) and with it the plastic heat.", 100.0 * (1.0 - ratio[0]), 100.0 * (1.0 - ratio[1]))?;
+    writeln!(md, "\nIn the FSW flow the dissipation falls {:.0} % (Model 1) and {:.0} % (Model 2) short of `omega M`, against 2.5 % in the resolved circular-Couette check. The convergence study above (\"Energy closure and resolution\") shows the cause: at `l0 = 0.5 mm` the stress-based torque, read over a shell `2 l0` thick that is as thick as the sticking layer, is too high; the closure error falls from 16 % to 6 % from `l0 = 0.5` to `0.25 mm` on the quick scene.", 100.0 * (1.0 - ratio[0]), 100.0 * (1.0 - ratio[1]))?;
     writeln!(md, "\n## The paper's findings, measured\n")?;
     writeln!(md, "Workpiece particles of the last five frames (t = {:.2} to {:.2} s), tool frame, velocities relative to the traversing tool; definitions in the header of `examples/fsw_report.rs`.\n", models[0].averaged.time - 0.02, models[0].last.time)?;
     writeln!(
@@ -576,7 +581,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .fold(f64::MIN, f64::max))
     };
     writeln!(md, "| highest temperature of any particle at any output step (K) | below the solidus 916 K | {:.0} | {:.0} |", series_max(&models[0])?, series_max(&models[1])?)?;
-    writeln!(md, "\nThe peak-temperature series is spiky (`series.png`): single particles next to the tool reach several hundred kelvin above their neighbours for a few output steps and cool again. Probably a particle squeezed against the tool gets a large spurious strain rate and with it a burst of plastic heat (not traced here); in Model 2 one such spike passes the solidus. The conducted heat into the tool turns negative after about 0.2 s because the tool's first layer receives its share of the contact heating (the runs predate the `tool_contact_heat_W` column that now reports it). The percentile row is the robust figure.")?;
+    writeln!(md, "\nThe single-particle temperature spikes of the earlier runs (896 K in Model 1, 929 K in Model 2, above the solidus) are gone: they came from the corrected gradient on particles with a few nearly coplanar neighbours at the shoulder rim (one such particle reached a strain rate of 3.4e5 1/s for one step), which now keep the standard gradient (`mps_kernels::gradient`, conditioning bound 100; regression test `degenerate_neighbourhoods_keep_the_standard_gradient`). The largest spike indicator (highest temperature minus the 99.9th percentile) over all outputs is {:.1} K in Model 1 and {:.1} K in Model 2 (issue bar: 50 K).", column(&models[0].dir, "spike_indicator_K")?.into_iter().fold(f64::MIN, f64::max), column(&models[1].dir, "spike_indicator_K")?.into_iter().fold(f64::MIN, f64::max))?;
     let states = [final_state(&models[0].dir)?, final_state(&models[1].dir)?];
     writeln!(md, "\n## Continuum at the end of the runs\n")?;
     writeln!(md, "Last frame of each run (`fsw_case::diagnostics`' definitions: a void is a cell of the plate's `l0` lattice inside the initial workpiece envelope, below the local free surface and off the tool, holding no particle; a hole is a void whose centre lies farther than {HOLE_RADIUS_OVER_L0} `l0` from every particle, which a regular lattice of any orientation never leaves; `behind the probe` is the part between the axis's start and the probe's trailing edge within a shoulder radius of the weld line).\n")?;
