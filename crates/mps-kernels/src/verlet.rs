@@ -121,6 +121,11 @@ impl<const D: usize> VerletNeighbors<D> {
     pub fn last_current(&self) -> &NeighborList {
         &self.current
     }
+    /// The list [`current`](Self::current) last returned, if it was for exactly `positions`
+    /// (and `None` otherwise): read-only access for callers that already updated it.
+    pub fn current_for(&self, positions: &[SVector<f64, D>]) -> Option<&NeighborList> {
+        (self.current_for.as_slice() == positions).then_some(&self.current)
+    }
     /// Radius within which the list is guaranteed complete (m).
     pub fn cutoff(&self) -> f64 {
         self.cutoff

@@ -503,14 +503,39 @@ where
     /// neighbour list ([`neighbor_list`](Self::neighbor_list)) with its stored distances: what
     /// an operator evaluated after a step (strain rate, heat, loads, diagnostics) uses, named
     /// by radius rather than by position in [`lattice_constants`](Self::lattice_constants).
+    /// Updates the list for `pos` first; [`contexts_at`](Self::contexts_at) is the read-only
+    /// form for a list already updated.
     pub fn contexts<'s>(
         &'s mut self,
+        pos: &'s [SVector<f64, D>],
+    ) -> Result<StepContexts<'s, D, W>, StepError> {
+        self.neighbors.current(pos)?;
+        self.contexts_at(pos)
+    }
+
+    /// As [`contexts`](Self::contexts) without updating the neighbour list, so that the step
+    /// can be borrowed alongside (its viscosity field, say).
+    ///
+    /// # Errors
+    /// [`StepError::InvalidInput`] when the list was last updated for other positions: call
+    /// [`neighbor_list`](Self::neighbor_list) with `pos` first.
+    pub fn contexts_at<'s>(
+        &'s self,
         pos: &'s [SVector<f64, D>],
     ) -> Result<StepContexts<'s, D, W>, StepError> {
         let (w, cfg) = (self.weight, &self.config);
         let (re_n, re_g, re_l) = (cfg.r_e_density, cfg.r_e_gradient, cfg.r_e_laplacian);
         let (c_n, c_g, c_l) = (self.c_density, self.c_gradient, self.c_laplacian);
-        let list = self.neighbors.current(pos)?;
+        let list = self
+            .neighbors
+            .current_for(pos)
+            .ok_or(StepError::InvalidInput {
+            what: "positions of contexts_at",
+            index: 0,
+            value: f64::NAN,
+            reason:
+                "the neighbour list was updated for other positions: call neighbor_list(pos) first",
+        })?;
         Ok(StepContexts {
             density: OperatorContext::with_current_distances(pos, list, w, re_n, c_n)?,
             gradient: OperatorContext::with_current_distances(pos, list, w, re_g, c_g)?,

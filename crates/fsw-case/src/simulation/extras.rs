@@ -181,9 +181,14 @@ impl<const D: usize> FswSimulation<D> {
         let n = self.particles.len();
         let motion = *self.step.walls.motion();
         let time = self.step.time();
-        let list = self.step.neighbor_list(&self.particles.position)?;
+        let list = self
+            .step
+            .contexts_at(&self.particles.position)?
+            .gradient
+            .list();
         let p = &self.particles;
-        let (eta, eps, is_tool, share) = (&self.eta, &self.epsdot, &self.is_tool, &self.share);
+        let eta = &self.step.viscous.eta;
+        let (eps, is_tool, share) = (&self.epsdot, &self.is_tool, &self.share);
         let ex = &mut self.extras;
         // Per tool particle: mean positive pressure and von Mises shear stress
         // sqrt(3) eta epsdot of its workpiece neighbours, and how many there are.

@@ -22,7 +22,8 @@ impl<const D: usize> FswSimulation<D> {
             let th = heat.particles_mut();
             let gen = &self.materials.heat_generation;
             for i in 0..kind.len() {
-                th.source[i] = self.share[i] * gen.rate_from_viscosity(self.eta[i], self.epsdot[i]);
+                th.source[i] = self.share[i]
+                    * gen.rate_from_viscosity(self.step.viscous.eta[i], self.epsdot[i]);
                 th.convection[i] = if self.bottom[i] {
                     self.physics.backing_h
                 } else if surface.get(i).copied().unwrap_or(false) {
@@ -36,7 +37,7 @@ impl<const D: usize> FswSimulation<D> {
         self.extras.add_friction_sources(heat.particles_mut());
         let ctx = self
             .step
-            .contexts(&self.particles.position)
+            .contexts_at(&self.particles.position)
             .map_err(|source| SimError::Step { time: t0, source })?
             .laplacian;
         // The heat solver tallies the conduction into the tool at T^n (`set_tally`).

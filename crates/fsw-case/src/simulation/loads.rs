@@ -73,7 +73,11 @@ impl<const D: usize> FswSimulation<D> {
     /// particles within `1.5 l0` of a workpiece particle (the first wall layer), 0 otherwise.
     pub(super) fn update_dissipation_share(&mut self) -> Result<(), StepError> {
         let limit2 = (1.5 * self.l0).powi(2);
-        let list = self.step.neighbor_list(&self.particles.position)?;
+        let list = self
+            .step
+            .contexts_at(&self.particles.position)?
+            .gradient
+            .list();
         let p = &self.particles;
         self.share.par_iter_mut().enumerate().for_each(|(i, s)| {
             *s = if p.kind[i] == ParticleKind::Fluid {
@@ -102,14 +106,14 @@ impl<const D: usize> FswSimulation<D> {
         let delta = SHELL_LAYERS * self.l0;
         let h = 1e-3 * self.l0;
         let p = &self.particles;
-        let ctxs = self.step.contexts(&p.position)?;
+        let ctxs = self.step.contexts_at(&p.position)?;
         let (ctx_l, ctx_g) = (ctxs.laplacian, ctxs.gradient);
         let list = ctx_g.list();
         let visc = VariableCoefficientLaplacian {
-            coefficient: &self.eta,
+            coefficient: &self.step.viscous.eta,
         };
         let grad = MinimumValue(StandardGradient);
-        let (is_tool, eta, vgrad) = (&self.is_tool, &self.eta, &self.grad);
+        let (is_tool, eta, vgrad) = (&self.is_tool, &self.step.viscous.eta, &self.grad);
         let surface = &*self.surface;
         let distance = |x: &Vector3<f64>| surface.distance(&motion.to_tool(x, t));
         let per_particle: Vec<ToolLoads> = (0..p.len())

@@ -166,7 +166,6 @@ pub struct FswSimulation<const D: usize> {
     is_tool: Vec<bool>,
     bottom: Vec<bool>,
     temperature: Vec<f64>,
-    eta: Vec<f64>,
     epsdot: Vec<f64>,
     grad: Vec<SMatrix<f64, D, D>>,
     share: Vec<f64>,
@@ -277,7 +276,7 @@ impl<const D: usize> FswSimulation<D> {
         let eta0 = materials.viscosity.eta(0.0, physics.ambient);
         crate::error::positive("viscosity at rest", eta0, "Pa s")?;
         let eta = vec![eta0; n];
-        let viscous = ImplicitViscosity::new(eta.clone())
+        let viscous = ImplicitViscosity::new(eta)
             .with_solver(physics.viscous_solver)
             .with_settings(SolverSettings::with_relative_tolerance(
                 physics.viscous_tolerance,
@@ -320,7 +319,6 @@ impl<const D: usize> FswSimulation<D> {
             is_tool,
             bottom,
             temperature: vec![physics.ambient; n],
-            eta,
             epsdot: vec![0.0; n],
             grad: vec![SMatrix::zeros(); n],
             share: vec![0.0; n],
@@ -357,7 +355,7 @@ impl<const D: usize> FswSimulation<D> {
     }
     /// Dynamic viscosity of every particle (Pa s).
     pub fn viscosity(&self) -> &[f64] {
-        &self.eta
+        &self.step.viscous.eta
     }
     /// Equivalent strain rate of every particle (1/s).
     pub fn strain_rate(&self) -> &[f64] {
@@ -422,7 +420,7 @@ impl<const D: usize> FswSimulation<D> {
     /// Velocity gradient, equivalent strain rate and viscosity at the current state (one task
     /// per particle).
     fn update_viscosity(&mut self) -> Result<(), StepError> {
-        let ctx = self.step.contexts(&self.particles.position)?.gradient;
+        let ctx = self.step.contexts_at(&self.particles.position)?.gradient;
         velocity_gradient(
             &ctx,
             &CorrectedGradient,
@@ -432,11 +430,11 @@ impl<const D: usize> FswSimulation<D> {
         equivalent_strain_rates(&self.grad, &mut self.epsdot)?;
         let model = &self.materials.viscosity;
         let (eps, temp) = (&self.epsdot, &self.temperature);
-        self.eta
-            .par_iter_mut()
+        let eta = &mut self.step.viscous.eta;
+        eta.par_iter_mut()
             .enumerate()
             .for_each(|(i, e)| *e = model.eta(eps[i], temp[i]));
-        if let Some(i) = self.eta.iter().position(|e| !(e.is_finite() && *e > 0.0)) {
+        if let Some(i) = eta.iter().position(|e| !(e.is_finite() && *e > 0.0)) {
             return Err(StepError::NonFinite {
                 step: Some(self.step.steps()),
                 particle: i,
@@ -454,7 +452,6 @@ impl<const D: usize> FswSimulation<D> {
             time: start,
             source,
         };
-        self.step.viscous.set_viscosity(&self.eta);
         // Shifted particles carry their temperature by a Taylor correction (the velocity too).
         let mut carried = CarriedFields::new().scalar("temperature", &mut self.temperature);
         let mps = self
@@ -464,13 +461,18 @@ impl<const D: usize> FswSimulation<D> {
         let t0 = std::time::Instant::now();
         // Wall velocities at the new time (for the diagnostics and the outputs).
         mps_solvers::set_wall_velocities(&self.step.walls, self.time(), &mut self.particles);
+        // The one neighbour list of the stages below (strain rate, shares, loads, heat).
+        self.step
+            .neighbor_list(&self.particles.position)
+            .map_err(step_err)?;
         self.update_viscosity().map_err(step_err)?;
         let t1 = std::time::Instant::now();
         self.update_dissipation_share().map_err(step_err)?;
         let vol = self.particle_volume();
         let (mut dissipation, mut interface_dissipation) = (0.0, 0.0);
-        for i in 0..self.eta.len() {
-            let phi = self.share[i] * 3.0 * self.eta[i] * self.epsdot[i] * self.epsdot[i] * vol;
+        let eta = &self.step.viscous.eta;
+        for (i, &e) in eta.iter().enumerate() {
+            let phi = self.share[i] * 3.0 * e * self.epsdot[i] * self.epsdot[i] * vol;
             dissipation += phi;
             if self.particles.kind[i] != ParticleKind::Fluid {
                 interface_dissipation += phi;

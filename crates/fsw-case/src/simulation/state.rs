@@ -76,7 +76,7 @@ impl<const D: usize> FswSimulation<D> {
         copy(&mut p.number_density, &q.number_density);
         copy(&mut p.kind, &q.kind);
         copy(&mut into.temperature, &self.temperature);
-        copy(&mut into.viscosity, &self.eta);
+        copy(&mut into.viscosity, &self.step.viscous.eta);
         copy(&mut into.strain_rate, &self.epsdot);
         copy(&mut into.velocity_gradient, &self.grad);
         into.totals = self.totals;
@@ -142,11 +142,10 @@ impl<const D: usize> FswSimulation<D> {
             })?;
         self.particles.clone_from(s);
         self.temperature.clone_from(&state.temperature);
-        self.eta.clone_from(&state.viscosity);
+        self.step.viscous.eta.clone_from(&state.viscosity);
         self.epsdot.clone_from(&state.strain_rate);
         self.grad.clone_from(&state.velocity_gradient);
         self.totals = state.totals;
-        self.step.viscous.set_viscosity(&self.eta);
         self.step
             .viscous
             .set_last_prediction(&state.viscous_warm_start);
@@ -174,6 +173,6 @@ impl<const D: usize> FswSimulation<D> {
             .or_else(|| vec_field("velocity", &p.velocity))
             .or_else(|| scalar_field("pressure", &p.pressure))
             .or_else(|| scalar_field("temperature", &self.temperature))
-            .or_else(|| scalar_field("viscosity", &self.eta))
+            .or_else(|| scalar_field("viscosity", &self.step.viscous.eta))
     }
 }
