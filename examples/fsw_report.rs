@@ -641,6 +641,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "| ![](fsw/model1_{pic}.png) | ![](fsw/model2_{pic}.png) |"
         )?;
     }
+    writeln!(md, "\nBoth sections are drawn from the last frames on one colour scale per field (temperature from the ambient to the hottest workpiece particle of either run, speed from 0 to the fastest), by nearest particle: white is a true hole, farther than 0.95 `l0` from every particle, and the tool (the shoulder above z = 6 mm and the probe) is drawn with its own particles. What the 2026-12-16 runs show: the workpiece is continuous below the shoulder and around the probe; the holes (hole volume {:.2} and {:.2} mm^3, table above) sit just behind the tool between the probe and the shoulder's trailing rim, 4.5 to 5.5 mm above the bottom, where material leaves the tool's trailing side; behind the shoulder the top surface is ragged and raised by up to 1 mm (the flash of the summaries, {:.1} and {:.1} mm^3, is this material outside the shoulder radius).", c[0][1], c[1][1], column(&models[0].dir, "flash_volume_mm3")?.last().copied().unwrap_or(f64::NAN), column(&models[1].dir, "flash_volume_mm3")?.last().copied().unwrap_or(f64::NAN))?;
     // The contact, probe, tracer and sweep studies of the quick scene (their own commands).
     md.push('\n');
     md.push_str(include_str!("fsw_report_studies.md"));
