@@ -567,11 +567,14 @@ pub struct DiagnosticSummary {
     pub max_low_density_share: f64,
     /// Flash volume at the last output step (mm^3).
     pub final_flash: f64,
+    /// A plan view's summary: the volumes are areas (mm^2 per mm of depth).
+    pub plan_view: bool,
 }
 
 impl DiagnosticSummary {
-    /// The summary of `series` (zeros when it has no diagnostic columns or no row).
-    pub fn from_series(series: &TimeSeries) -> Self {
+    /// The summary of `series` (zeros when it has no diagnostic columns or no row) of a volume
+    /// run or, with `plan_view`, of a plan view (whose "volumes" are mm^2 per mm of depth).
+    pub fn from_series(series: &TimeSeries, plan_view: bool) -> Self {
         let col = |name: &str| series.column(name).unwrap_or_default();
         let last = |v: &[f64]| v.last().copied().unwrap_or(0.0);
         let max = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
@@ -593,6 +596,7 @@ impl DiagnosticSummary {
             final_low_density_share: last(&low),
             max_low_density_share: max(&low),
             final_flash: last(&flash),
+            plan_view,
         }
     }
 }
@@ -604,14 +608,19 @@ impl std::fmt::Display for DiagnosticSummary {
             "spike indicator       {:.1} K (largest of max T - 99.9th percentile over the outputs)",
             self.max_spike
         )?;
+        let (unit, per) = if self.plan_view {
+            ("mm^2 (per mm of depth)", "mm^2/mm")
+        } else {
+            ("mm^3", "mm^3/mm")
+        };
         writeln!(
             f,
-            "void volume           {:.3} mm^3 at the end (largest {:.3}), {:.4} mm^3/mm behind the probe",
+            "void volume           {:.3} {unit} at the end (largest {:.3}), {:.4} {per} behind the probe",
             self.final_void, self.max_void, self.final_void_per_length
         )?;
         writeln!(
             f,
-            "hole volume           {:.3} mm^3 at the end (largest {:.3}): void cells farther than 0.95 l0 from every particle",
+            "hole volume           {:.3} {unit} at the end (largest {:.3}): void cells farther than 0.95 l0 from every particle",
             self.final_hole, self.max_hole
         )?;
         writeln!(

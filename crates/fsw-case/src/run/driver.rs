@@ -353,7 +353,7 @@ impl<'a, const D: usize> Driver<'a, D> {
                 t.iterations.0 as f64 / steps.max(1) as f64,
                 t.iterations.1 as f64 / steps.max(1) as f64,
             ),
-            diagnostics: DiagnosticSummary::from_series(&self.series),
+            diagnostics: DiagnosticSummary::from_series(&self.series, D == 2),
             materials: self.scene.materials.describe(),
             material: self.scene.materials.workpiece_name.clone(),
             contact: self.scene.contact.describe(),
