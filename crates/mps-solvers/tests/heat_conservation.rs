@@ -263,3 +263,53 @@ fn results_do_not_depend_on_thread_count() {
         );
     }
 }
+
+/// An implicit solve on particles that do not move keeps its matrix and preconditioner from
+/// the second step on (and assembles again when a conductivity changes); the temperatures
+/// agree with a solver that assembles every step to the solve's tolerance.
+#[test]
+fn a_static_implicit_problem_reuses_its_matrix() {
+    let scene = Scene::<2>::lattice([16, 12], L0, Vector2::zeros());
+    let ctx = scene.ctx();
+    let n = scene.pos.len();
+    let p = ThermalParticles::uniform(n, 234.0, 2710.0 * 900.0, 293.0).expect("particles");
+    let mut seed = 11;
+    let t0: Vec<f64> = (0..n).map(|_| 300.0 + 200.0 * lcg(&mut seed)).collect();
+    let settings = HeatSettings::new(TimeScheme::BackwardEuler);
+    let mut solver = HeatSolver::new(p.clone(), L0, settings).expect("solver");
+    let dt = 5.0 * solver.max_explicit_dt(&ctx).expect("dt");
+    let (mut t, mut fresh_t) = (t0.clone(), t0);
+    let mut reused = Vec::new();
+    for _ in 0..5 {
+        reused.push(solver.step(&ctx, dt, &mut t).expect("step").matrix_reused);
+        // A new solver every step assembles and sets up from scratch.
+        let mut fresh = HeatSolver::new(p.clone(), L0, settings).expect("solver");
+        assert!(
+            !fresh
+                .step(&ctx, dt, &mut fresh_t)
+                .expect("step")
+                .matrix_reused
+        );
+    }
+    assert_eq!(reused, [false, true, true, true, true]);
+    let diff = t
+        .iter()
+        .zip(&fresh_t)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(diff < 1e-6, "largest difference {diff:.3e} K");
+    // A changed conductivity is a new matrix, then kept again.
+    solver
+        .particles_mut()
+        .set_material(0, 24.0, 2710.0 * 460.0)
+        .expect("material");
+    assert!(!solver.step(&ctx, dt, &mut t).expect("step").matrix_reused);
+    assert!(solver.step(&ctx, dt, &mut t).expect("step").matrix_reused);
+    // So is another time step.
+    assert!(
+        !solver
+            .step(&ctx, 0.5 * dt, &mut t)
+            .expect("step")
+            .matrix_reused
+    );
+}

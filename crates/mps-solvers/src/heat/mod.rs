@@ -260,6 +260,66 @@ pub struct HeatStats {
     /// [`HeatSolver::set_tally`], `sum_{i marked, j not} a_ij (T_j - T_i) V` (W; W/m in 2-D;
     /// 0 without a tally).
     pub tally_inflow: f64,
+    /// Whether an implicit step reused the previous step's matrix and preconditioner (nothing
+    /// it depends on changed: positions, neighbour list, `dt`, conductivities, heat capacities,
+    /// convection coefficients, fixed flags). Always `false` for forward Euler.
+    pub matrix_reused: bool,
+}
+
+/// What the implicit matrix of a step depends on, kept to detect a step that can reuse it.
+#[derive(Debug, Clone, Default, PartialEq)]
+struct MatrixKey {
+    positions: Vec<f64>,
+    offsets: Vec<usize>,
+    indices: Vec<u32>,
+    scalars: [f64; 5],
+    conductivity: Vec<f64>,
+    heat_capacity: Vec<f64>,
+    convection: Vec<f64>,
+    fixed: Vec<bool>,
+}
+
+impl MatrixKey {
+    /// Whether the key equals the one of `ctx`, `p` and `(dt, theta, r_e, lambda, n0)`; when it
+    /// does not,
+    /// it becomes that key (reusing its buffers).
+    fn matches_or_update<const D: usize, W: WeightFunction>(
+        &mut self,
+        ctx: &OperatorContext<'_, D, W>,
+        p: &ThermalParticles,
+        scalars: [f64; 5],
+    ) -> bool {
+        let pos = ctx.positions();
+        let list = ctx.list();
+        let same = self.scalars == scalars
+            && self.positions.len() == pos.len() * D
+            && self
+                .positions
+                .chunks_exact(D)
+                .zip(pos)
+                .all(|(a, x)| a.iter().zip(x.iter()).all(|(u, v)| u == v))
+            && self.offsets == list.offsets()
+            && self.indices == list.indices()
+            && self.conductivity == p.conductivity
+            && self.heat_capacity == p.heat_capacity
+            && self.convection == p.convection
+            && self.fixed == p.fixed;
+        if !same {
+            self.scalars = scalars;
+            self.positions.clear();
+            self.positions
+                .extend(pos.iter().flat_map(|x| x.iter().copied()));
+            self.offsets.clear();
+            self.offsets.extend_from_slice(list.offsets());
+            self.indices.clear();
+            self.indices.extend_from_slice(list.indices());
+            self.conductivity.clone_from(&p.conductivity);
+            self.heat_capacity.clone_from(&p.heat_capacity);
+            self.convection.clone_from(&p.convection);
+            self.fixed.clone_from(&p.fixed);
+        }
+        same
+    }
 }
 
 /// Heat-conduction solver over a fixed set of particles (whose positions may move between
@@ -278,6 +338,7 @@ pub struct HeatSolver {
     rhs: Vec<f64>,
     x: Vec<f64>,
     zeros: Vec<f64>,
+    key: MatrixKey,
 }
 
 impl std::fmt::Debug for HeatSolver {
@@ -390,6 +451,7 @@ impl HeatSolver {
             rhs: Vec::new(),
             x: Vec::new(),
             zeros: Vec::new(),
+            key: MatrixKey::default(),
         })
     }
 
@@ -536,7 +598,7 @@ impl HeatSolver {
         }
         let n = ctx.len();
         let theta = scheme.theta();
-        let (iterations, relative_residual) = if scheme == TimeScheme::ForwardEuler {
+        let (iterations, relative_residual, matrix_reused) = if scheme == TimeScheme::ForwardEuler {
             let p = &self.particles;
             let rows = &self.rows;
             self.increment.clear();
@@ -547,7 +609,7 @@ impl HeatSolver {
                     dt * r.rate / p.heat_capacity[i]
                 }
             }));
-            (0, 0.0)
+            (0, 0.0, false)
         } else {
             self.implicit_increment(ctx, dt, theta)?
         };
@@ -604,6 +666,7 @@ impl HeatSolver {
             seconds: start.elapsed().as_secs_f64(),
             energy,
             tally_inflow,
+            matrix_reused,
         })
     }
 
@@ -724,10 +787,31 @@ impl HeatSolver {
         ctx: &OperatorContext<'_, D, W>,
         dt: f64,
         theta: f64,
-    ) -> Result<(usize, f64), HeatError> {
+    ) -> Result<(usize, f64, bool), HeatError> {
         let p = &self.particles;
         let n = p.len();
         let map = UnknownMap::from_fn(n, |i| !p.fixed[i])?;
+        // Nothing the matrix depends on changed: keep it and the solver's set-up.
+        let scalars = [dt, theta, ctx.r_e(), ctx.lambda(), ctx.n0()];
+        let same = self.key.matches_or_update(ctx, p, scalars);
+        let reuse = same && self.matrix.dim() == map.n_unknowns() && self.matrix.dim() > 0;
+        if reuse {
+            self.rhs.clear();
+            self.rhs
+                .extend(map.particles().iter().map(|&i| self.rows[i as usize].rate));
+            self.x.clear();
+            self.x.resize(map.n_unknowns(), 0.0);
+            if self.increment.len() == n {
+                map.gather(&self.increment, &mut self.x)?;
+            }
+            let stats = self
+                .linear
+                .solve_prepared(&self.matrix, &self.rhs, &mut self.x)?;
+            self.increment.clear();
+            self.increment.resize(n, 0.0);
+            map.scatter(&self.x, &mut self.increment)?;
+            return Ok((stats.iterations, stats.relative_residual, true));
+        }
         let rows = HeatRows {
             ctx,
             p,
@@ -750,14 +834,18 @@ impl HeatSolver {
             values: &self.zeros,
             components: 1,
         };
-        assemble_stencil(
+        if let Err(e) = assemble_stencil(
             (&map, None),
             (list, ctx.r_e()),
             &rows,
             known,
             &mut self.matrix,
             &mut self.rhs,
-        )?;
+        ) {
+            // The matrix no longer belongs to the key: the next step assembles again.
+            self.key = MatrixKey::default();
+            return Err(e.into());
+        }
         for (b, &i) in self.rhs.iter_mut().zip(map.particles()) {
             *b = self.rows[i as usize].rate;
         }
@@ -767,11 +855,17 @@ impl HeatSolver {
         if self.increment.len() == n {
             map.gather(&self.increment, &mut self.x)?;
         }
-        let stats = self.linear.solve(&self.matrix, &self.rhs, &mut self.x)?;
+        let stats = match self.linear.solve(&self.matrix, &self.rhs, &mut self.x) {
+            Ok(stats) => stats,
+            Err(e) => {
+                self.key = MatrixKey::default();
+                return Err(e.into());
+            }
+        };
         self.increment.clear();
         self.increment.resize(n, 0.0);
         map.scatter(&self.x, &mut self.increment)?;
-        Ok((stats.iterations, stats.relative_residual))
+        Ok((stats.iterations, stats.relative_residual, false))
     }
 }
 
