@@ -21,11 +21,11 @@
 //! - the mean temperature below the probe tip (`-L - 1 mm <= z <= -L`, `r <= 2 mm`), next to the
 //!   probe and under the shoulder.
 
-use mps_fsw::fsw_case::diagnostics::{hole_cells, void_cells, Envelope};
+use mps_fsw::fsw_case::diagnostics::DiagnosticProbe;
 use mps_fsw::fsw_case::output::{
     read_frame, render_section, SectionImage, SectionPlane, HOLE_RADIUS_OVER_L0,
 };
-use mps_fsw::fsw_case::{SceneConfig, SurfaceDistance, Tool, ToolShape, ValidatedScene};
+use mps_fsw::fsw_case::{SceneConfig, ToolShape, ValidatedScene};
 use nalgebra::Vector3;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -288,36 +288,20 @@ fn final_state(dir: &Path) -> Result<FinalState, Box<dyn std::error::Error>> {
 }
 
 /// Void and hole volumes (mm^3) of a final state: all of the plate's envelope, and the part
-/// behind the probe (from the axis's start to its trailing edge, within a shoulder radius of
-/// the weld line), with `fsw_case::diagnostics`' definitions.
+/// behind the probe, by `fsw_case::diagnostics`' own definitions.
 fn continuum(
     s: &FinalState,
     scene: &ValidatedScene,
 ) -> Result<[f64; 4], Box<dyn std::error::Error>> {
-    let env = Envelope::<3>::of_plate(&scene.plate)?;
-    let l0 = scene.plate.spacing;
+    let probe = DiagnosticProbe::<3>::for_scene(scene)?;
     let workpiece: Vec<bool> = s.kind.iter().map(|k| *k == 0.0).collect();
-    let tool = Tool {
-        shoulder: scene.tool.shoulder,
-        probe: scene.tool.probe,
-    };
-    let m = &scene.motion;
-    let near_tool =
-        |x: &Vector3<f64>| tool.distance(&m.to_tool(x, s.time)) < 0.5 * l0 * (1.0 + 1e-9);
-    let voids = void_cells(&env, &s.pos, &workpiece, &near_tool);
-    let holes = hole_cells(&env, &s.pos, &voids);
-    let (start, axis) = (m.origin(0.0), m.origin(s.time));
-    let trailing = axis.x - scene.tool.probe.radius_at(0.0);
-    let behind = |c: &&[usize; 3]| {
-        let x = env.centre(c);
-        x.x >= start.x && x.x <= trailing && (x.y - start.y).abs() <= scene.tool.shoulder.radius()
-    };
-    let v = env.cell_volume() * 1e9;
+    let c = probe.continuum(&s.pos, &workpiece, &scene.motion, s.time);
+    let v = probe.envelope().cell_volume() * 1e9;
     Ok([
-        voids.len() as f64 * v,
-        holes.len() as f64 * v,
-        voids.iter().filter(behind).count() as f64 * v,
-        holes.iter().filter(behind).count() as f64 * v,
+        c.voids.len() as f64 * v,
+        c.holes.len() as f64 * v,
+        c.voids_behind as f64 * v,
+        c.holes_behind as f64 * v,
     ])
 }
 

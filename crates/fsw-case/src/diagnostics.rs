@@ -39,6 +39,7 @@
 
 use crate::config::{SceneKind, ValidatedScene};
 use crate::error::FswError;
+use crate::motion::ToolMotion;
 use crate::output::{TimeSeries, HOLE_RADIUS_OVER_L0};
 use crate::scene::{ParticleRole, PlateSpec};
 use crate::simulation::{lift, Disc, FswSimulation, SurfaceDistance};
@@ -413,6 +414,22 @@ impl FswDiagnostics {
     }
 }
 
+/// The void and hole cells of one state ([`DiagnosticProbe::continuum`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Continuum<const D: usize> {
+    /// The void cells ([`void_cells`]).
+    pub voids: Vec<[usize; D]>,
+    /// The holes among them ([`hole_cells`]).
+    pub holes: Vec<[usize; D]>,
+    /// Void cells behind the probe.
+    pub voids_behind: usize,
+    /// Hole cells behind the probe.
+    pub holes_behind: usize,
+    /// Weld length behind the probe (m): from the axis's start to the probe's trailing edge,
+    /// 0 before the probe has left its start hole.
+    pub weld_length: f64,
+}
+
 /// What the diagnostics of a run need from its scene: the envelope, the tool's surface, the
 /// shoulder and probe radii, the effective radius and `n0` of the number density.
 #[derive(Debug)]
@@ -482,34 +499,47 @@ impl<const D: usize> DiagnosticProbe<D> {
         &self.envelope
     }
 
+    /// The void and hole cells of a state (module docs): particles at `positions` (`workpiece`
+    /// marking the workpiece ones), the tool at time `t` (s) of `motion`; with the part behind
+    /// the probe and the weld length it is spread over.
+    pub fn continuum(
+        &self,
+        positions: &[SVector<f64, D>],
+        workpiece: &[bool],
+        motion: &ToolMotion,
+        t: f64,
+    ) -> Continuum<D> {
+        let l0 = self.envelope.l0;
+        let near_tool = |x: &SVector<f64, D>| {
+            self.tool.distance(&motion.to_tool(&lift(x), t)) < 0.5 * l0 * (1.0 + 1e-9)
+        };
+        let voids = void_cells(&self.envelope, positions, workpiece, &near_tool);
+        let holes = hole_cells(&self.envelope, positions, &voids);
+        let start = motion.origin(0.0);
+        let trailing = motion.origin(t).x - self.probe_radius;
+        let behind = |c: &&[usize; D]| {
+            let x = self.envelope.centre(c);
+            x[0] >= start.x && x[0] <= trailing && (x[1] - start.y).abs() <= self.shoulder_radius
+        };
+        Continuum {
+            voids_behind: voids.iter().filter(behind).count(),
+            holes_behind: holes.iter().filter(behind).count(),
+            weld_length: (trailing - start.x).max(0.0),
+            voids,
+            holes,
+        }
+    }
+
     /// The diagnostics of `sim`'s current state (module docs).
     pub fn measure(&self, sim: &FswSimulation<D>) -> FswDiagnostics {
         let p = sim.particles();
-        let t = sim.time();
-        let motion = sim.motion();
         let workpiece: Vec<bool> = sim
             .roles()
             .iter()
             .map(|r| *r == ParticleRole::Workpiece)
             .collect();
         let l0 = self.envelope.l0;
-        let near_tool = |x: &SVector<f64, D>| {
-            self.tool.distance(&motion.to_tool(&lift(x), t)) < 0.5 * l0 * (1.0 + 1e-9)
-        };
-        let voids = void_cells(&self.envelope, &p.position, &workpiece, &near_tool);
-        let axis = motion.origin(t);
-        let start = motion.origin(0.0);
-        let trailing = axis.x - self.probe_radius;
-        let weld_line = start.y;
-        let behind = voids
-            .iter()
-            .filter(|c| {
-                let x = self.envelope.centre(c);
-                x[0] >= start.x
-                    && x[0] <= trailing
-                    && (x[1] - weld_line).abs() <= self.shoulder_radius
-            })
-            .count();
+        let c = self.continuum(&p.position, &workpiece, sim.motion(), sim.time());
         let cell = self.envelope.cell_volume();
         let (_, p999, spike) = spike_indicator(
             sim.temperature()
@@ -518,12 +548,11 @@ impl<const D: usize> DiagnosticProbe<D> {
                 .filter(|(_, k)| **k == ParticleKind::Fluid)
                 .map(|(t, _)| *t),
         );
-        let holes = hole_cells(&self.envelope, &p.position, &voids);
         FswDiagnostics {
-            void_volume: voids.len() as f64 * cell,
-            hole_volume: holes.len() as f64 * cell,
-            void_behind: behind as f64 * cell,
-            weld_length: (trailing - start.x).max(0.0),
+            void_volume: c.voids.len() as f64 * cell,
+            hole_volume: c.holes.len() as f64 * cell,
+            void_behind: c.voids_behind as f64 * cell,
+            weld_length: c.weld_length,
             low_density_share: low_density_share(
                 &self.envelope,
                 &p.position,
@@ -536,7 +565,7 @@ impl<const D: usize> DiagnosticProbe<D> {
                 &p.position,
                 &workpiece,
                 self.top,
-                &axis,
+                &sim.motion().origin(sim.time()),
                 self.shoulder_radius,
                 l0,
             ),
