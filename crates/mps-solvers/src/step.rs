@@ -334,6 +334,27 @@ pub struct StepReport {
     pub stages: StageSeconds,
 }
 
+/// The three contexts of `config`'s radii with their lattice constants `[density, gradient,
+/// Laplacian]` on `list`, whose stored distances are those of `pos`.
+fn contexts_on<'a, const D: usize, W: WeightFunction>(
+    pos: &'a [SVector<f64, D>],
+    list: &'a NeighborList,
+    w: W,
+    config: &StepConfig<D>,
+    [c_n, c_g, c_l]: [LatticeConstants; 3],
+) -> Result<StepContexts<'a, D, W>, StepError> {
+    let (re_n, re_g, re_l) = (
+        config.r_e_density,
+        config.r_e_gradient,
+        config.r_e_laplacian,
+    );
+    Ok(StepContexts {
+        density: OperatorContext::with_current_distances(pos, list, w, re_n, c_n)?,
+        gradient: OperatorContext::with_current_distances(pos, list, w, re_g, c_g)?,
+        laplacian: OperatorContext::with_current_distances(pos, list, w, re_l, c_l)?,
+    })
+}
+
 /// The operator contexts of a step's three effective radii at one set of positions, sharing
 /// one neighbour list ([`SemiImplicitStep::contexts`]).
 #[derive(Debug, Clone, Copy)]
@@ -509,8 +530,14 @@ where
         &'s mut self,
         pos: &'s [SVector<f64, D>],
     ) -> Result<StepContexts<'s, D, W>, StepError> {
-        self.neighbors.current(pos)?;
-        self.contexts_at(pos)
+        let list = self.neighbors.current(pos)?;
+        contexts_on(
+            pos,
+            list,
+            self.weight,
+            &self.config,
+            [self.c_density, self.c_gradient, self.c_laplacian],
+        )
     }
 
     /// As [`contexts`](Self::contexts) without updating the neighbour list, so that the step
@@ -523,9 +550,6 @@ where
         &'s self,
         pos: &'s [SVector<f64, D>],
     ) -> Result<StepContexts<'s, D, W>, StepError> {
-        let (w, cfg) = (self.weight, &self.config);
-        let (re_n, re_g, re_l) = (cfg.r_e_density, cfg.r_e_gradient, cfg.r_e_laplacian);
-        let (c_n, c_g, c_l) = (self.c_density, self.c_gradient, self.c_laplacian);
         let list = self
             .neighbors
             .current_for(pos)
@@ -536,11 +560,13 @@ where
             reason:
                 "the neighbour list was updated for other positions: call neighbor_list(pos) first",
         })?;
-        Ok(StepContexts {
-            density: OperatorContext::with_current_distances(pos, list, w, re_n, c_n)?,
-            gradient: OperatorContext::with_current_distances(pos, list, w, re_g, c_g)?,
-            laplacian: OperatorContext::with_current_distances(pos, list, w, re_l, c_l)?,
-        })
+        contexts_on(
+            pos,
+            list,
+            self.weight,
+            &self.config,
+            self.lattice_constants(),
+        )
     }
 
     /// The Verlet neighbour list (radius `max(r_e) + skin`, distances of its last build) and the
