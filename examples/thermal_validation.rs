@@ -603,8 +603,8 @@ fn main() -> Res<()> {
          figures; {elapsed:.0} s). Solver: `mps_solvers::heat` (harmonic-mean conductivity through \
          `VariableCoefficientLaplacian`, `r_e = 2.1 l0`, inverse-distance weight, `l0 = 1 mm`, \
          square/cubic lattices). Reduced-resolution versions with the same tolerances are the \
-         tests `crates/mps-solvers/tests/heat_analytic.rs` and `heat_conservation.rs` \
-         (`cargo test -p mps-solvers --test heat_analytic --test heat_conservation`).\n"
+         tests `crates/mps-solvers/tests/integration/heat_analytic.rs` and `heat_conservation.rs` \
+         (`cargo test -p mps-solvers --release --test integration heat_`).\n"
     )?;
     writeln!(md, "## Error table\n")?;
     writeln!(md, "| case | scheme | metric | value | tolerance | notes |")?;

@@ -44,6 +44,7 @@ use crate::simulation::{FswPhysics, FswPressureSource};
 use crate::tool::{ConicalProbe, CylindricalProbe, FlatShoulder, Tool, ToolShape};
 use mps_solvers::heat::TimeScheme;
 use mps_solvers::linear::SolverKind;
+use mps_solvers::ViscousForm;
 use mps_solvers::{
     Collision, MixedSource, NumberDensitySource, ParticleRegularisation, ParticleShifting,
     SecondaryCriterion, ShiftCoefficient, SurfaceDetection,
@@ -265,6 +266,9 @@ pub struct PhysicsConfig {
     pub neighbor_skin_over_l0: Option<f64>,
     /// Viscous solver (default `"pcg_ic0"`).
     pub viscous_solver: Option<SolverKind>,
+    /// Discretisation of the viscous term: `"laplacian"` (default, the paper) or
+    /// `"central_force"`.
+    pub viscous_form: Option<ViscousForm>,
     /// Viscous relative tolerance (default 1e-4).
     pub viscous_tolerance: Option<f64>,
     /// PPE source: `"mixed"` (default; velocity divergence + `gamma` density term) or
@@ -405,6 +409,7 @@ impl PhysicsConfig {
                 "the Verlet skin in units of l0 (a larger skin rebuilds the list less often but keeps more pairs)",
             )?,
             viscous_solver: self.viscous_solver.unwrap_or(d.viscous_solver),
+            viscous_form: self.viscous_form.unwrap_or(d.viscous_form),
             viscous_tolerance: tol(
                 "physics.viscous_tolerance",
                 self.viscous_tolerance,

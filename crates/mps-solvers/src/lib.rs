@@ -57,5 +57,6 @@ pub use step::{
 };
 pub use surface::{SecondaryCriterion, SurfaceDetection};
 pub use viscous::{
-    ExplicitViscosity, ImplicitViscosity, NoViscosity, ViscousStats, ViscousTerm, ViscousWarmStart,
+    ExplicitViscosity, ImplicitViscosity, NoViscosity, ViscousForm, ViscousStats, ViscousTerm,
+    ViscousWarmStart,
 };

@@ -281,7 +281,7 @@ impl Particles<2> {
     /// `wall_layers` rings of wall particles (then `dummy_layers` of dummies) inside
     /// `r_inner` and outside `r_outer`, each ring one spacing thick. No-slip holds on the first
     /// wall layer, about half a spacing inside the radii: the circular-Couette check
-    /// (`fsw-case`'s `tests/fsw_checks.rs`) takes the walls' radii there. A turning inner
+    /// (`fsw-case`'s `tests/integration/fsw_checks.rs`) takes the walls' radii there. A turning inner
     /// cylinder is the inner walls with a [`SlidingWall`](crate::SlidingWall) velocity
     /// `omega (-y, x)`.
     pub fn annulus(

@@ -92,9 +92,10 @@ impl RunError {
 /// Columns of `series.csv` (SI units; 2-D figures are per metre of depth). `phase` is the
 /// process phase ([`Phase::code`]: 0 plunge, 1 dwell, 2 weld); `shoulder_depth_m` the depth of
 /// the shoulder face's centre below the plate's top (negative above it); the heat shares are
-/// those of [`HeatSplit`] (fractions of `heat_generated_J`); the last two the asymmetry shares
-/// `f_RA`, `f_AR` of [`crate::tracers`]. `step_seconds` (wall-clock) stays the last column.
-pub const SERIES_COLUMNS: [&str; 28] = [
+/// those of [`HeatSplit`] (fractions of `heat_generated_J`); then the asymmetry shares
+/// `f_RA`, `f_AR` of [`crate::tracers`], then `pair_dissipation_W`
+/// ([`FswSimulation::pair_dissipation`]). `step_seconds` (wall-clock) stays the last column.
+pub const SERIES_COLUMNS: [&str; 29] = [
     "time_s",
     "peak_temperature_K",
     "mean_temperature_under_shoulder_K",
@@ -122,6 +123,7 @@ pub const SERIES_COLUMNS: [&str; 28] = [
     "heat_share_air",
     "retreating_share_on_advancing_side",
     "advancing_share_on_retreating_side",
+    "pair_dissipation_W",
     "step_seconds",
 ];
 

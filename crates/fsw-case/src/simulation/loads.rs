@@ -4,7 +4,7 @@ use super::{lift, FswSimulation};
 use mps_kernels::{
     GradientScheme, LaplacianScheme, MinimumValue, StandardGradient, VariableCoefficientLaplacian,
 };
-use mps_solvers::{ParticleKind, StepError};
+use mps_solvers::{ParticleKind, StepError, ViscousForm};
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
@@ -29,7 +29,8 @@ use rayon::prelude::*;
 /// particles `i` and tool particles `j`,
 /// `f_ij = V [a_ij (u_j - u_i) - g_ij (P_j - P^_i)]` (`a_ij` the viscous Laplacian
 /// coefficients, `g_ij` the pressure-gradient weights), torque `a . sum (x_j - o) x f_ij`, power
-/// `sum f_ij . u_j`. The vector MPS Laplacian does not conserve angular momentum (a rigidly
+/// `sum f_ij . u_j` (with [`ViscousForm::CentralForce`] the viscous part is the central pair
+/// force `(d + 2) a_ij e_ij (e_ij . (u_j - u_i))` the step used). The vector MPS Laplacian does not conserve angular momentum (a rigidly
 /// rotating neighbourhood exerts pair forces `a_ij omega a x r_ij` on each particle that cancel
 /// as forces but not as torques), so this torque misses a large part of the transmitted one in
 /// a rotating flow: `docs/fsw.md` measures both against circular Couette flow.
@@ -95,6 +96,63 @@ impl<const D: usize> FswSimulation<D> {
         Ok(())
     }
 
+    /// The **pair dissipation** of the current state (W; W/m in 2-D): the rate at which the
+    /// step's own discrete viscous pair forces do work,
+    ///
+    /// ```text
+    /// Phi_pair = V sum_{pairs i<j, one at least workpiece} a_ij |u_j - u_i|^2              (Laplacian)
+    /// Phi_pair = V sum_{pairs i<j, one at least workpiece} (d + 2) a_ij (e_ij . (u_j - u_i))^2 (central force)
+    /// ```
+    ///
+    /// (`a_ij = (2d/(lambda n0)) eta_ij w_ij`, `V = l0^D`), the discrete counterpart of
+    /// `integral 2 eta D:D` that the tool's pair power feeds. Unlike `sum 3 eta epsdot^2 V`, it
+    /// needs no velocity gradient, so it is not smoothed over the kernel's support; with the
+    /// Laplacian it also counts the "dissipation" of rigid rotation (`a_ij |omega x r_ij|^2`),
+    /// with the central form it does not. Evaluated on demand (at output steps).
+    pub fn pair_dissipation(&mut self) -> Result<f64, StepError> {
+        let vol = self.particle_volume();
+        let central = self.step.viscous.form == ViscousForm::CentralForce;
+        let p = &self.particles;
+        let ctxs = self.step.contexts_at(&p.position)?;
+        let ctx_l = ctxs.laplacian;
+        let list = ctx_l.list();
+        let visc = VariableCoefficientLaplacian {
+            coefficient: &self.step.viscous.eta,
+        };
+        let per_particle: Vec<f64> = (0..p.len())
+            .into_par_iter()
+            .map_init(Vec::new, |a, i| {
+                if p.kind[i] != ParticleKind::Fluid {
+                    return 0.0;
+                }
+                LaplacianScheme::<D>::row_coefficients(&visc, &ctx_l, i, a);
+                let mut phi = 0.0;
+                for (&j, &aij) in list.neighbors(i).iter().zip(a.iter()) {
+                    let j = j as usize;
+                    let du = p.velocity[j] - p.velocity[i];
+                    let c = if central {
+                        let rij = p.position[j] - p.position[i];
+                        let r = rij.norm();
+                        if r == 0.0 {
+                            continue;
+                        }
+                        (D + 2) as f64 * aij * (rij.dot(&du) / r).powi(2)
+                    } else {
+                        aij * du.norm_squared()
+                    };
+                    // A workpiece pair is visited from both ends.
+                    phi += if p.kind[j] == ParticleKind::Fluid {
+                        0.5 * c
+                    } else {
+                        c
+                    };
+                }
+                phi * vol
+            })
+            .collect();
+        Ok(per_particle.iter().sum())
+    }
+
     /// Force, torque and power of the tool on the workpiece, stress- and pair-based (see
     /// [`ToolLoads`]).
     pub(super) fn tool_loads(&mut self) -> Result<ToolLoads, StepError> {
@@ -113,6 +171,7 @@ impl<const D: usize> FswSimulation<D> {
             coefficient: &self.step.viscous.eta,
         };
         let grad = MinimumValue(StandardGradient);
+        let central = self.step.viscous.form == ViscousForm::CentralForce;
         let (is_tool, eta, vgrad) = (&self.is_tool, &self.step.viscous.eta, &self.grad);
         let surface = &*self.surface;
         let distance = |x: &Vector3<f64>| surface.distance(&motion.to_tool(x, t));
@@ -164,10 +223,16 @@ impl<const D: usize> FswSimulation<D> {
                         if !is_tool[j] {
                             continue;
                         }
-                        let fij = lift(
-                            &((p.velocity[j] - p.velocity[i]) * (aij * vol)
-                                - gij * ((p.pressure[j] - hat) * vol)),
-                        );
+                        let du = p.velocity[j] - p.velocity[i];
+                        let viscous = if central {
+                            // (d + 2) a_ij e_ij (e_ij . (u_j - u_i)): along the line of centres.
+                            let rij = p.position[j] - p.position[i];
+                            let e = rij / rij.norm().max(f64::MIN_POSITIVE);
+                            e * (e.dot(&du) * (D + 2) as f64 * aij)
+                        } else {
+                            du * aij
+                        };
+                        let fij = lift(&(viscous * vol - gij * ((p.pressure[j] - hat) * vol)));
                         out.pair_force += fij;
                         out.pair_torque += (lift(&p.position[j]) - origin).cross(&fij).dot(&axis);
                         out.pair_power += fij.dot(&lift(&p.velocity[j]));

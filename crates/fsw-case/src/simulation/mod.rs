@@ -278,6 +278,7 @@ impl<const D: usize> FswSimulation<D> {
         let eta = vec![eta0; n];
         let viscous = ImplicitViscosity::new(eta)
             .with_solver(physics.viscous_solver)
+            .with_form(physics.viscous_form)
             .with_settings(SolverSettings::with_relative_tolerance(
                 physics.viscous_tolerance,
             ));

@@ -3,7 +3,7 @@
 use mps_solvers::heat::TimeScheme;
 use mps_solvers::linear::SolverKind;
 use mps_solvers::{MixedSource, NumberDensitySource, PressureSource, SourceInput, StepError};
-use mps_solvers::{ParticleRegularisation, SurfaceDetection};
+use mps_solvers::{ParticleRegularisation, SurfaceDetection, ViscousForm};
 
 /// The PPE source of an FSW run (docs/theory.md, the projection step).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -77,6 +77,10 @@ pub struct FswPhysics {
     pub neighbor_skin_over_l0: f64,
     /// Solver of the implicit viscous prediction.
     pub viscous_solver: SolverKind,
+    /// Discretisation of the viscous term. Default: the MPS Laplacian (the paper's scheme);
+    /// [`ViscousForm::CentralForce`] conserves angular momentum and carries the full Newtonian
+    /// stress with the variable viscosity (docs/fsw.md compares the two).
+    pub viscous_form: ViscousForm,
     /// Relative tolerance of the viscous solve. Default 1e-4: on the quick scene (0.1 s of
     /// welding) tolerances from 1e-6 to 1e-3 change the mean torque, power, dissipation, plastic
     /// heat and mean temperature under the shoulder by less than 0.02 % (docs/performance_fsw.md).
@@ -117,6 +121,7 @@ impl Default for FswPhysics {
             re_over_l0: 2.1,
             neighbor_skin_over_l0: 0.3,
             viscous_solver: SolverKind::PcgIc0,
+            viscous_form: ViscousForm::Laplacian,
             viscous_tolerance: 1e-4,
             pressure_source: FswPressureSource::default(),
             pressure_solver: SolverKind::PcgIc0,

@@ -63,4 +63,4 @@ pub use pcg::Pcg;
 pub use precond::{Identity, Jacobi, Preconditioner};
 pub use solver::LinearSolver;
 pub use stats::{SolveStats, SolverSettings};
-pub use stencil_system::{assemble_stencil, KnownValues, StencilRows};
+pub use stencil_system::{assemble_central_stencil, assemble_stencil, KnownValues, StencilRows};

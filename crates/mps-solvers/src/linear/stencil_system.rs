@@ -43,6 +43,64 @@ pub struct KnownValues<'a> {
     pub components: usize,
 }
 
+/// The neighbours `j` of row `i` that take part (`couples(j, r)`), with their distance and
+/// finite coefficient `c_ij`; a non-finite coefficient is an error.
+fn coupled_pairs<'a, S: StencilRows>(
+    rows: &'a S,
+    list: &'a NeighborList,
+    i: usize,
+    couples: &'a (impl Fn(usize, f64) -> bool + Sync),
+) -> impl Iterator<Item = Result<(usize, f64, f64), SolverError>> + 'a {
+    list.neighbors(i)
+        .iter()
+        .zip(list.neighbor_distances(i))
+        .map(|(&j, &r)| (j as usize, r))
+        .filter(move |&(j, r)| couples(j, r))
+        .map(move |(j, r)| {
+            let cij = rows.coefficient(i, j, r);
+            if cij.is_finite() {
+                Ok((j, r, cij))
+            } else {
+                Err(SolverError::NonFinite {
+                    what: "stencil coefficient",
+                    index: i,
+                })
+            }
+        })
+}
+
+/// The unknowns `0..nu` cut into tasks of [`ROWS_PER_TASK`], each with its disjoint slices of
+/// the matrix storage and the right-hand side: unknown `u` owns the `block` rows from
+/// `row_ptr[u * block]` and `k` right-hand-side values.
+#[allow(clippy::type_complexity)]
+fn row_pieces<'a>(
+    row_ptr: &[usize],
+    (nu, block, k): (usize, usize, usize),
+    col_idx: &'a mut [u32],
+    values: &'a mut [f64],
+    rhs: &'a mut [f64],
+) -> Vec<(
+    std::ops::Range<usize>,
+    &'a mut [u32],
+    &'a mut [f64],
+    &'a mut [f64],
+)> {
+    let mut pieces = Vec::with_capacity(nu.div_ceil(ROWS_PER_TASK));
+    let (mut cols, mut vals, mut rh) = (col_idx, values, rhs);
+    for lo in (0..nu).step_by(ROWS_PER_TASK) {
+        let hi = (lo + ROWS_PER_TASK).min(nu);
+        let len = row_ptr[hi * block] - row_ptr[lo * block];
+        let (c, c_rest) = std::mem::take(&mut cols).split_at_mut(len);
+        let (v, v_rest) = std::mem::take(&mut vals).split_at_mut(len);
+        let (r, r_rest) = std::mem::take(&mut rh).split_at_mut((hi - lo) * k);
+        cols = c_rest;
+        vals = v_rest;
+        rh = r_rest;
+        pieces.push((lo..hi, c, v, r));
+    }
+    pieces
+}
+
 /// Assembles the reduced system of the module docs into `matrix` and the Dirichlet part of the
 /// right-hand side into `rhs` (`n_unknowns * k` values, component `c` of row `u` at `u * k + c`).
 ///
@@ -121,23 +179,7 @@ pub fn assemble_stencil<S: StencilRows>(
     rhs.resize(nu * k, 0.0);
     // Pass 2: fill disjoint slices of rows.
     let row_ptr = &*row_ptr;
-    let mut pieces = Vec::with_capacity(nu.div_ceil(ROWS_PER_TASK));
-    let (mut cols, mut vals, mut rh) = (
-        col_idx.as_mut_slice(),
-        values.as_mut_slice(),
-        rhs.as_mut_slice(),
-    );
-    for lo in (0..nu).step_by(ROWS_PER_TASK) {
-        let hi = (lo + ROWS_PER_TASK).min(nu);
-        let len = row_ptr[hi] - row_ptr[lo];
-        let (c, c_rest) = std::mem::take(&mut cols).split_at_mut(len);
-        let (v, v_rest) = std::mem::take(&mut vals).split_at_mut(len);
-        let (r, r_rest) = std::mem::take(&mut rh).split_at_mut((hi - lo) * k);
-        cols = c_rest;
-        vals = v_rest;
-        rh = r_rest;
-        pieces.push((lo..hi, c, v, r));
-    }
+    let pieces = row_pieces(row_ptr, (nu, 1, k), col_idx, values, rhs);
     let results: Vec<Result<(), SolverError>> = pieces
         .into_par_iter()
         .map(|(urange, c, v, r)| {
@@ -155,19 +197,8 @@ pub fn assemble_stencil<S: StencilRows>(
                     });
                 }
                 let rr = &mut r[(u - urange.start) * k..(u - urange.start + 1) * k];
-                let range = list.row_range(i);
-                for (&j, &dist) in indices[range.clone()].iter().zip(&distances[range]) {
-                    let j = j as usize;
-                    if !couples(j, dist) {
-                        continue;
-                    }
-                    let cij = rows.coefficient(i, j, dist);
-                    if !cij.is_finite() {
-                        return Err(SolverError::NonFinite {
-                            what: "stencil coefficient",
-                            index: i,
-                        });
-                    }
+                for pair in coupled_pairs(rows, list, i, &couples) {
+                    let (j, _, cij) = pair?;
                     diag += cij;
                     match to_unknown[j] {
                         u32::MAX => {
@@ -191,6 +222,160 @@ pub fn assemble_stencil<S: StencilRows>(
                 }
                 c[diag_at] = u as u32;
                 v[diag_at] = diag;
+            }
+            Ok(())
+        })
+        .collect();
+    results.into_iter().collect()
+}
+
+/// Assembles the **pair-projected (central-force) block stencil** of `D` coupled components:
+/// for every unknown particle `i` and component `a`,
+///
+/// ```text
+/// d_i phi_i,a + sum_j c_ij e_ij,a (e_ij . (phi_i - phi_j)) = f_i,a
+/// ```
+///
+/// with `e_ij = (x_j - x_i) / |x_j - x_i|`, i.e. the `D x D` pair block `c_ij e_ij e_ij^T` in
+/// place of the scalar `c_ij` of [`assemble_stencil`]. The matrix keeps its symmetry and
+/// (for `d_i > 0`) its definiteness. Row `u * D + a` is component `a` of unknown `u`; its
+/// entries are the diagonal, the other components of the same particle, then `D` entries per
+/// coupled unknown neighbour in neighbour-list order (unsorted). The row groups of the map are
+/// scaled by `D`. `known` holds the `D` components of every particle (the Dirichlet values);
+/// `rhs` receives `sum_{j known} c_ij e_ij (e_ij . phi_j)`, `n_unknowns * D` values. Arguments
+/// and errors as [`assemble_stencil`].
+pub fn assemble_central_stencil<S: StencilRows, const D: usize>(
+    (map, columns): (&UnknownMap, Option<&[u32]>),
+    (list, r_max): (&NeighborList, f64),
+    positions: &[nalgebra::SVector<f64, D>],
+    rows: &S,
+    known: &[f64],
+    matrix: &mut CsrMatrix,
+    rhs: &mut Vec<f64>,
+) -> Result<(), SolverError> {
+    let columns = columns.unwrap_or(map.unknown_table());
+    let n = map.n_particles();
+    for (what, expected, found) in [
+        ("column table", n, columns.len()),
+        ("neighbour list rows", n, list.len()),
+        ("positions", n, positions.len()),
+        (
+            "known (Dirichlet) values, D per particle",
+            n * D,
+            known.len(),
+        ),
+    ] {
+        if expected != found {
+            return Err(SolverError::DimensionMismatch {
+                what,
+                expected,
+                found,
+            });
+        }
+    }
+    let nu = map.n_unknowns();
+    let to_particle = map.particles();
+    let (indices, distances) = (list.indices(), list.distances());
+    let couples = |j: usize, r: f64| r < r_max && r > 0.0 && rows.participates(j);
+    let bounds: Vec<usize> = map.groups().bounds().iter().map(|&b| b * D).collect();
+    let groups = super::RowGroups::new(bounds, map.groups().n_interior())
+        .unwrap_or_else(|| super::RowGroups::single(nu * D));
+    let (row_ptr, col_idx, values, diag_pos) = matrix.unsorted_storage(nu * D, groups);
+    // Pass 1: the coupled unknown neighbours of every unknown (each of its D rows holds
+    // D (1 + m) entries).
+    let mut coupled = vec![0usize; nu + 1];
+    coupled[1..]
+        .par_iter_mut()
+        .with_min_len(ROWS_PER_TASK)
+        .enumerate()
+        .for_each(|(u, m)| {
+            let range = list.row_range(to_particle[u] as usize);
+            *m = indices[range.clone()]
+                .iter()
+                .zip(&distances[range])
+                .filter(|&(&j, &r)| columns[j as usize] != u32::MAX && couples(j as usize, r))
+                .count();
+        });
+    row_ptr.clear();
+    row_ptr.resize(nu * D + 1, 0);
+    for u in 0..nu {
+        let len = D * (1 + coupled[u + 1]);
+        for a in 0..D {
+            row_ptr[u * D + a + 1] = row_ptr[u * D + a] + len;
+        }
+    }
+    let nnz = row_ptr[nu * D];
+    col_idx.resize(nnz, 0);
+    values.resize(nnz, 0.0);
+    diag_pos.clear();
+    diag_pos.extend_from_slice(&row_ptr[..nu * D]);
+    rhs.clear();
+    rhs.resize(nu * D, 0.0);
+    // Pass 2: fill the D rows of disjoint groups of unknowns.
+    let row_ptr = &*row_ptr;
+    let pieces = row_pieces(row_ptr, (nu, D, D), col_idx, values, rhs);
+    let results: Vec<Result<(), SolverError>> = pieces
+        .into_par_iter()
+        .map(|(urange, c, v, r)| {
+            let base = row_ptr[urange.start * D];
+            for u in urange.clone() {
+                let i = to_particle[u] as usize;
+                let d = rows.diagonal(i);
+                if !d.is_finite() {
+                    return Err(SolverError::NonFinite {
+                        what: "matrix diagonal",
+                        index: i,
+                    });
+                }
+                let first = row_ptr[u * D] - base;
+                let len = row_ptr[u * D + 1] - row_ptr[u * D];
+                // Entries past the diagonal block, the same in every row of this unknown.
+                let mut at = D;
+                let mut block = nalgebra::SMatrix::<f64, D, D>::zeros();
+                let rr = &mut r[(u - urange.start) * D..(u - urange.start + 1) * D];
+                for pair in coupled_pairs(rows, list, i, &couples) {
+                    let (j, dist, cij) = pair?;
+                    let e = (positions[j] - positions[i]) / dist;
+                    let pair = (e * e.transpose()) * cij;
+                    block += pair;
+                    match columns[j] {
+                        u32::MAX => {
+                            let uj = nalgebra::SVector::<f64, D>::from_column_slice(
+                                &known[j * D..(j + 1) * D],
+                            );
+                            if !uj.iter().all(|x| x.is_finite()) {
+                                return Err(SolverError::NonFinite {
+                                    what: "known (Dirichlet) value",
+                                    index: j,
+                                });
+                            }
+                            let f = pair * uj;
+                            for a in 0..D {
+                                rr[a] += f[a];
+                            }
+                        }
+                        col => {
+                            for a in 0..D {
+                                let row = first + a * len;
+                                for b in 0..D {
+                                    c[row + at + b] = col * D as u32 + b as u32;
+                                    v[row + at + b] = -pair[(a, b)];
+                                }
+                            }
+                            at += D;
+                        }
+                    }
+                }
+                for a in 0..D {
+                    let row = first + a * len;
+                    let own = (u * D + a) as u32;
+                    c[row] = own;
+                    v[row] = d + block[(a, a)];
+                    for (k, b) in (1..).zip((0..D).filter(|&b| b != a)) {
+                        c[row + k] = (u * D + b) as u32;
+                        v[row + k] = block[(a, b)];
+                    }
+                }
             }
             Ok(())
         })

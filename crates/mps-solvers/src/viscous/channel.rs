@@ -17,7 +17,7 @@
 //!
 //! # Reference solutions
 //! [`poiseuille_startup`] and [`couette_startup`] are the series solutions (the same as
-//! `tests/data/morris1997_*.csv`); [`variable_viscosity_poiseuille`] is the exact steady profile
+//! `tests/integration/data/morris1997_*.csv`); [`variable_viscosity_poiseuille`] is the exact steady profile
 //! for `eta(y) = eta0 10^(decades y / H)`.
 
 use super::{PeriodicImages, ViscousStats, ViscousTerm};
@@ -420,7 +420,7 @@ pub struct ProfileSample {
     pub u: f64,
 }
 
-/// Parses the `tests/data/morris1997_*.csv` tables (`#` comment lines, a header
+/// Parses the `tests/integration/data/morris1997_*.csv` tables (`#` comment lines, a header
 /// `t_s,y_m,y_over_L,u_m_s,u_over_umax`, `t_s = inf` for the steady profile).
 pub fn parse_profile_table(text: &str) -> Result<Vec<ProfileSample>, StepError> {
     let mut out = Vec::new();

@@ -46,8 +46,8 @@ pub mod channel;
 
 use crate::error::{check_len, StepError};
 use crate::linear::{
-    assemble_stencil, make_solver, CsrMatrix, KnownValues, LinearSolver, SlabPartition, SolveStats,
-    SolverError, SolverKind, SolverSettings, StencilRows, UnknownMap,
+    assemble_central_stencil, assemble_stencil, make_solver, CsrMatrix, KnownValues, LinearSolver,
+    SlabPartition, SolveStats, SolverError, SolverKind, SolverSettings, StencilRows, UnknownMap,
 };
 use crate::timestep::check_explicit_viscous;
 use mps_kernels::{
@@ -63,7 +63,8 @@ use std::time::Instant;
 pub struct ViscousStats {
     /// Which model ran (`"none"`, `"explicit"`, `"implicit pcg-jacobi"`, ...).
     pub method: String,
-    /// Linear-solver iterations, one entry per velocity component (empty for explicit models).
+    /// Linear-solver iterations, one entry per velocity component (one entry for the coupled
+    /// system of [`ViscousForm::CentralForce`]; empty for explicit models).
     pub iterations: Vec<usize>,
     /// Largest final relative residual `||b - A x|| / ||b||` over the components (0 for explicit).
     pub relative_residual: f64,
@@ -482,6 +483,43 @@ pub enum ViscousWarmStart {
     PreviousPrediction,
 }
 
+/// Discretisation of the viscous term `div(sigma_visc)` of the implicit prediction.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "snake_case")
+)]
+pub enum ViscousForm {
+    /// The MPS Laplacian of every component (Koshizuka & Oka 1996; the paper's scheme):
+    /// `sum_j a_ij (u_j - u_i)`, which approximates `div(eta grad u)`. Pair forces along
+    /// `u_j - u_i` conserve linear momentum but not angular momentum (a rigidly rotating
+    /// neighbourhood is "sheared"), and with a variable viscosity the term
+    /// `grad(u)^T grad(eta)` of the Newtonian stress is missing.
+    #[default]
+    Laplacian,
+    /// The central-force (pair-projected) form
+    /// `(d + 2) sum_j a_ij e_ij (e_ij . (u_j - u_i))`, `e_ij = (x_j - x_i)/|x_j - x_i|`
+    /// (the pair viscous force of Espanol & Revenga 2003 and Monaghan 2005): every pair force acts
+    /// along the line of centres, so angular momentum is conserved and a rigid rotation exerts no
+    /// force. For a smooth field it approximates `div(eta (grad u + grad u^T + (div u) I))`
+    /// (isotropic averages of `e e^T` against `(e . grad u . e) e`: a factor `1/(d+2)` times
+    /// `lap u + 2 grad div u`), i.e. `div(2 eta D)` for incompressible flow: the full Newtonian
+    /// stress with a variable viscosity. The `D` components are coupled: one system of `D n`
+    /// unknowns with `D x D` pair blocks, still symmetric positive definite.
+    CentralForce,
+}
+
+impl ViscousForm {
+    /// The form's name as a scene file spells it (`"laplacian"`, `"central_force"`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Laplacian => "laplacian",
+            Self::CentralForce => "central_force",
+        }
+    }
+}
+
 /// Implicit (backward Euler) viscosity, the paper's scheme (docs/theory.md, the projection step): for every velocity
 /// component `c`,
 ///
@@ -508,6 +546,8 @@ pub struct ImplicitViscosity {
     pub images: Option<PeriodicImages>,
     /// Initial guess of the solve.
     pub warm_start: ViscousWarmStart,
+    /// Discretisation of the viscous term (default: the MPS Laplacian).
+    pub form: ViscousForm,
     kind: SolverKind,
     theta: f64,
     settings: SolverSettings,
@@ -529,6 +569,7 @@ impl std::fmt::Debug for ImplicitViscosity {
             .field("solver", &self.kind)
             .field("settings", &self.settings)
             .field("warm_start", &self.warm_start)
+            .field("form", &self.form)
             .field(
                 "periodic images",
                 &self.images.as_ref().map(|p| p.images.len()),
@@ -546,6 +587,7 @@ impl ImplicitViscosity {
             eta,
             images: None,
             warm_start: ViscousWarmStart::default(),
+            form: ViscousForm::default(),
             kind: SolverKind::default(),
             theta: 1.0,
             settings,
@@ -588,6 +630,12 @@ impl ImplicitViscosity {
     pub fn with_settings(mut self, settings: SolverSettings) -> Self {
         self.settings = settings;
         self.solver = make_solver(self.kind, settings);
+        self
+    }
+
+    /// With another discretisation of the viscous term.
+    pub fn with_form(mut self, form: ViscousForm) -> Self {
+        self.form = form;
         self
     }
 
@@ -710,37 +758,54 @@ impl<const D: usize> ViscousTerm<D> for ImplicitViscosity {
         }
         self.known.clear();
         self.known.extend(u.iter().flat_map(|v| v.iter().copied()));
+        let central = self.form == ViscousForm::CentralForce;
+        // Rows of the matrix per unknown: D coupled rows for the central form, one scalar row
+        // (shared by the D components) for the Laplacian.
+        let block = if central { D } else { 1 };
+        let form_factor = if central { (D + 2) as f64 } else { 1.0 };
         let rows = ViscousRows {
             ctx,
             eta: &self.eta,
             rho,
             dt,
-            factor: theta * 2.0 * D as f64 / (ctx.lambda() * ctx.n0()),
+            factor: theta * form_factor * 2.0 * D as f64 / (ctx.lambda() * ctx.n0()),
         };
-        let known = KnownValues {
-            values: &self.known,
-            components: D,
-        };
-        assemble_stencil(
-            (&map, Some(&self.columns)),
-            (list, ctx.r_e()),
-            &rows,
-            known,
-            &mut self.matrix,
-            &mut self.rhs,
-        )?;
+        if central {
+            assemble_central_stencil(
+                (&map, Some(&self.columns)),
+                (list, ctx.r_e()),
+                ctx.positions(),
+                &rows,
+                &self.known,
+                &mut self.matrix,
+                &mut self.rhs,
+            )?;
+        } else {
+            let known = KnownValues {
+                values: &self.known,
+                components: D,
+            };
+            assemble_stencil(
+                (&map, Some(&self.columns)),
+                (list, ctx.r_e()),
+                &rows,
+                known,
+                &mut self.matrix,
+                &mut self.rhs,
+            )?;
+        }
         if images.is_some() {
             // A particle and an image of the same source are one column.
             self.matrix.merge_duplicate_columns();
         }
         // Explicit viscous number max_i dt sum_j a_ij / rho_i, from the diagonal.
         let (values, diag_pos) = (self.matrix.values(), self.matrix.diag_positions());
-        let rate = map
-            .particles()
+        let particles = map.particles();
+        let rate = diag_pos
             .iter()
-            .zip(diag_pos)
-            .map(|(&p, &d)| {
-                let i = p as usize;
+            .enumerate()
+            .map(|(row, &d)| {
+                let i = particles[row / block] as usize;
                 (values[d] - rho[i] / dt) / (theta * rho[i])
             })
             .fold(0.0, f64::max);
@@ -770,7 +835,15 @@ impl<const D: usize> ViscousTerm<D> for ImplicitViscosity {
                     let j = j as usize;
                     if r < ctx.r_e() {
                         let aij = base * rows.coefficient(i, j, r);
-                        b += (u[resolve(images, fixed, j)] - u[i]) * aij;
+                        let du = u[resolve(images, fixed, j)] - u[i];
+                        if central {
+                            if r > 0.0 {
+                                let e = (ctx.positions()[j] - ctx.positions()[i]) / r;
+                                b += e * (e.dot(&du) * aij);
+                            }
+                        } else {
+                            b += du * aij;
+                        }
                     }
                 }
             }
@@ -798,8 +871,23 @@ impl<const D: usize> ViscousTerm<D> for ImplicitViscosity {
             relative_residual: 0.0,
             seconds: 0.0,
         }; 4];
-        self.solver
-            .solve_prepared_multi(&self.matrix, &self.rhs, &mut self.x, D, &mut stats)?;
+        // The coupled central-force system is one solve; the Laplacian's D components share
+        // one matrix and are solved together.
+        let solves = if central {
+            stats[0] = self
+                .solver
+                .solve_prepared(&self.matrix, &self.rhs, &mut self.x)?;
+            1
+        } else {
+            self.solver.solve_prepared_multi(
+                &self.matrix,
+                &self.rhs,
+                &mut self.x,
+                D,
+                &mut stats,
+            )?;
+            D
+        };
         for (x, &p) in self.x.chunks_exact(D).zip(map.particles()) {
             u[p as usize].as_mut_slice().copy_from_slice(x);
         }
@@ -812,8 +900,8 @@ impl<const D: usize> ViscousTerm<D> for ImplicitViscosity {
             .extend(u.iter().flat_map(|v| v.iter().copied()));
         Ok(ViscousStats {
             method: format!("implicit {}", self.solver.name()),
-            iterations: stats[..D].iter().map(|s| s.iterations).collect(),
-            relative_residual: stats[..D]
+            iterations: stats[..solves].iter().map(|s| s.iterations).collect(),
+            relative_residual: stats[..solves]
                 .iter()
                 .map(|s| s.relative_residual)
                 .fold(0.0, f64::max),

@@ -22,8 +22,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-mod common;
-use common::{tiny_plan, tiny_volume, validated, QUICK};
+use crate::common::{tiny_plan, tiny_volume, validated, QUICK};
 
 /// A fresh scratch directory of this test process.
 fn scratch(name: &str) -> PathBuf {

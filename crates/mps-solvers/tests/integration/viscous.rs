@@ -349,25 +349,25 @@ fn deterministic_across_thread_counts() {
     assert_eq!(run(1), run(2));
 }
 
-#[test]
-fn three_d_implicit_and_explicit_recover_a_linear_field() {
-    use mps_kernels::{
-        regular_lattice, InverseDistance, LatticeConstants, NeighborSearch, OperatorContext,
-    };
-    use nalgebra::Vector3;
-    // 10^3 lattice; the outer 3 layers are fixed with the linear field u = (y, z, x) m/s (per m),
-    // the interior starts at rest. The MPS Laplacian of a linear field vanishes on the full-support
-    // lattice, so the linear field is the exact discrete steady state.
-    let l0 = 1e-3;
+/// A 10^3 lattice (`l0 = 1 mm`, `r_e = 2.1 l0`) whose outer 3 layers are fixed: positions,
+/// neighbour list, lattice constants and the fixed flags.
+fn cube_with_fixed_shell(
+    l0: f64,
+) -> (
+    Vec<nalgebra::Vector3<f64>>,
+    mps_kernels::NeighborList,
+    mps_kernels::LatticeConstants,
+    Vec<bool>,
+) {
+    use mps_kernels::{regular_lattice, InverseDistance, LatticeConstants, NeighborSearch};
     let nside = 10;
-    let pos = regular_lattice::<3>([nside; 3], l0, Vector3::zeros()).expect("lattice");
+    let pos = regular_lattice::<3>([nside; 3], l0, nalgebra::Vector3::zeros()).expect("lattice");
     let re = 2.1 * l0;
     let list = NeighborSearch::<3>::new(re)
         .expect("search")
         .build(&pos)
         .expect("list");
     let consts = LatticeConstants::compute::<3, _>(&InverseDistance, re, l0).expect("consts");
-    let ctx = OperatorContext::new(&pos, &list, InverseDistance, re, consts).expect("ctx");
     let layer = |x: f64| {
         let k = (x / l0).round() as usize;
         k < 3 || k >= nside - 3
@@ -376,6 +376,19 @@ fn three_d_implicit_and_explicit_recover_a_linear_field() {
         .iter()
         .map(|p| layer(p.x) || layer(p.y) || layer(p.z))
         .collect();
+    (pos, list, consts, fixed)
+}
+
+#[test]
+fn three_d_implicit_and_explicit_recover_a_linear_field() {
+    use mps_kernels::{InverseDistance, OperatorContext};
+    use nalgebra::Vector3;
+    // 10^3 lattice; the outer 3 layers are fixed with the linear field u = (y, z, x) m/s (per m),
+    // the interior starts at rest. The MPS Laplacian of a linear field vanishes on the full-support
+    // lattice, so the linear field is the exact discrete steady state.
+    let l0 = 1e-3;
+    let (pos, list, consts, fixed) = cube_with_fixed_shell(l0);
+    let ctx = OperatorContext::new(&pos, &list, InverseDistance, 2.1 * l0, consts).expect("ctx");
     let exact = |p: &Vector3<f64>| Vector3::new(p.y, p.z, p.x);
     let u0: Vec<Vector3<f64>> = pos
         .iter()
@@ -391,40 +404,36 @@ fn three_d_implicit_and_explicit_recover_a_linear_field() {
             .map(|(p, v)| (v - exact(p)).norm())
             .fold(0.0, f64::max)
     };
-    for solver in [
-        SolverKind::PcgJacobi,
-        SolverKind::PcgIc0,
-        SolverKind::Direct,
-    ] {
+    // Both viscous forms keep a divergence-free linear field exact.
+    let cases = [ViscousForm::Laplacian, ViscousForm::CentralForce]
+        .into_iter()
+        .flat_map(|f| {
+            [
+                SolverKind::PcgJacobi,
+                SolverKind::PcgIc0,
+                SolverKind::Direct,
+            ]
+            .map(|s| (f, s))
+        });
+    for (form, solver) in cases {
         let mut im = ImplicitViscosity::uniform(n, eta)
+            .with_form(form)
             .with_solver(solver)
             .with_settings(mps_solvers::linear::SolverSettings::with_relative_tolerance(1e-12));
         let mut u = u0.clone();
         // One backward-Euler step leaves a relative deviation (rho/dt) / (smallest eigenvalue of
         // the viscous operator), about 1e-6 here; the second step removes it.
-        im.predict(
-            &ctx,
-            &rho,
-            &fixed,
-            Vector3::zeros(),
-            1e6 * l0 * l0 / NU,
-            &mut u,
-        )
-        .expect("implicit 3-D");
-        let s = im
-            .predict(
-                &ctx,
-                &rho,
-                &fixed,
-                Vector3::zeros(),
-                1e6 * l0 * l0 / NU,
-                &mut u,
-            )
-            .expect("implicit 3-D");
-        assert_eq!(s.iterations.len(), 3);
+        let mut predict = |u: &mut [Vector3<f64>]| {
+            im.predict(&ctx, &rho, &fixed, Vector3::zeros(), 1e6 * l0 * l0 / NU, u)
+                .expect("implicit 3-D")
+        };
+        predict(&mut u);
+        let s = predict(&mut u);
+        let solves = if form == ViscousForm::Laplacian { 3 } else { 1 };
+        assert_eq!(s.iterations.len(), solves);
         assert_eq!(s.unknowns, 4 * 4 * 4);
         eprintln!(
-            "3-D linear field, {solver:?}: max error {:.2e} m/s, iterations {:?}",
+            "3-D linear field, {form:?}, {solver:?}: max error {:.2e} m/s, iterations {:?}",
             err(&u),
             s.iterations
         );
@@ -492,4 +501,82 @@ fn crank_nicolson_option_is_more_accurate_in_time() {
         ),
         Err(StepError::InvalidInput { .. })
     ));
+}
+
+/// The central-force form conserves angular momentum, the MPS Laplacian does not; both conserve
+/// linear momentum.
+#[test]
+fn central_force_form_conserves_angular_momentum() {
+    use mps_kernels::{
+        regular_lattice, InverseDistance, LatticeConstants, NeighborSearch, OperatorContext,
+    };
+    use mps_solvers::linear::SolverSettings;
+    let l0 = 1e-3;
+    let re = 2.1 * l0;
+    // 2-D block of 16 x 12 free particles (no walls), a swirling velocity field and a viscosity
+    // that varies by a factor 100 across it; one large implicit step.
+    let pos = regular_lattice::<2>([16, 12], l0, Vector2::zeros()).expect("lattice");
+    let list = NeighborSearch::<2>::new(re)
+        .expect("search")
+        .build(&pos)
+        .expect("list");
+    let consts = LatticeConstants::compute::<2, _>(&InverseDistance, re, l0).expect("consts");
+    let ctx = OperatorContext::new(&pos, &list, InverseDistance, re, consts).expect("ctx");
+    let n = pos.len();
+    let rho = vec![RHO; n];
+    let fixed = vec![false; n];
+    let eta: Vec<f64> = pos
+        .iter()
+        .map(|p| 1e-3 * 100f64.powf(p.x / 15e-3))
+        .collect();
+    let u0: Vec<Vector2<f64>> = pos
+        .iter()
+        .map(|p| {
+            let (x, y) = (p.x / l0, p.y / l0);
+            Vector2::new(
+                (0.7 * y).sin() + 0.3 * (1.3 * x).cos(),
+                (0.5 * x).cos() * y.sin(),
+            ) * 1e-3
+        })
+        .collect();
+    let momenta = |u: &[Vector2<f64>]| {
+        let (mut p, mut l) = (Vector2::zeros(), 0.0);
+        for ((x, v), r) in pos.iter().zip(u).zip(&rho) {
+            p += v * *r;
+            l += r * (x.x * v.y - x.y * v.x);
+        }
+        (p, l)
+    };
+    let (p0, l0_ang) = momenta(&u0);
+    let scale_l = pos.iter().map(|x| x.norm()).fold(0.0, f64::max) * RHO * 1e-3 * n as f64;
+    let scale_p = RHO * 1e-3 * n as f64;
+    let mut drift = Vec::new();
+    for form in [ViscousForm::Laplacian, ViscousForm::CentralForce] {
+        let mut im = ImplicitViscosity::new(eta.clone())
+            .with_form(form)
+            .with_solver(SolverKind::Direct)
+            .with_settings(SolverSettings::with_relative_tolerance(1e-12));
+        let mut u = u0.clone();
+        let s = im
+            .predict(&ctx, &rho, &fixed, Vector2::zeros(), 0.05, &mut u)
+            .expect("implicit");
+        let (p, l) = momenta(&u);
+        let (dp, dl) = ((p - p0).norm() / scale_p, (l - l0_ang).abs() / scale_l);
+        eprintln!(
+            "{form:?}: iterations {:?}, linear momentum drift {dp:.2e}, angular {dl:.2e}",
+            s.iterations
+        );
+        assert!(dp < 1e-10, "{form:?} linear momentum {dp}");
+        assert_eq!(
+            s.iterations.len(),
+            if form == ViscousForm::Laplacian { 2 } else { 1 }
+        );
+        drift.push(dl);
+    }
+    assert!(
+        drift[1] < 1e-10,
+        "central form angular momentum {}",
+        drift[1]
+    );
+    assert!(drift[0] > 1e-4, "Laplacian angular momentum {}", drift[0]);
 }

@@ -1,8 +1,6 @@
 //! Energy conservation, convective loss and the explicit stability limit of the heat solve.
 
-mod heat_support;
-
-use heat_support::Scene;
+use crate::heat_support::Scene;
 use mps_solvers::heat::{HeatError, HeatSettings, HeatSolver, ThermalParticles, TimeScheme};
 use mps_solvers::linear::SolverSettings;
 use nalgebra::{Vector2, Vector3};

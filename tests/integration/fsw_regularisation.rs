@@ -5,7 +5,7 @@
 use mps_fsw::fsw_case::{FswPhysics, SceneConfig};
 use mps_fsw::mps_solvers::{ParticleRegularisation, ParticleShifting, ShiftCoefficient};
 
-const QUICK: &str = include_str!("../scenes/quick.toml");
+const QUICK: &str = include_str!("../../scenes/quick.toml");
 
 /// The physics of `QUICK` with `lines` in its `[physics]` table, or the error message.
 fn physics(lines: &str) -> Result<FswPhysics, String> {

@@ -2,7 +2,7 @@
 //! from the Sellars-Tegart law at `(T, epsdot)`, heated by its own dissipation, reaches a state
 //! where the dissipated power equals the heat conducted into the plates within 3 %.
 
-#[path = "../examples/coupled_shear_heating.rs"]
+#[path = "../../examples/coupled_shear_heating.rs"]
 #[allow(dead_code)]
 mod coupled;
 

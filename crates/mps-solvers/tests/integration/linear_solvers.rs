@@ -1,9 +1,7 @@
 //! Linear-solver layer: every solver against a dense reference, warm starts, typed errors,
 //! determinism across thread counts, Dirichlet assembly.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use mps_solvers::linear::{
     assemble, BiCgStab, BreakdownKind, CsrBuilder, CsrMatrix, DirectCholesky, Ic0, Jacobi,
     LinearOperator, LinearSolver, MatrixFreeOperator, Pcg, SolveStats, SolverError, SolverSettings,

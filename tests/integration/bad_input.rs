@@ -5,8 +5,8 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-const MODEL1: &str = include_str!("../scenes/model1_cylindrical.toml");
-const PLAN: &str = include_str!("../scenes/plan_view.toml");
+const MODEL1: &str = include_str!("../../scenes/model1_cylindrical.toml");
+const PLAN: &str = include_str!("../../scenes/plan_view.toml");
 
 /// A scratch directory of this test process.
 fn scratch(name: &str) -> PathBuf {
@@ -307,7 +307,7 @@ fn bad_scene_files_are_refused_naming_the_key() {
 fn bad_command_lines_are_refused_naming_the_flag() {
     let dir = scratch("cli");
     let scene = dir.join("quick.toml");
-    std::fs::write(&scene, include_str!("../scenes/quick.toml")).unwrap();
+    std::fs::write(&scene, include_str!("../../scenes/quick.toml")).unwrap();
     let big = dir.join("big.toml");
     std::fs::write(&big, " ".repeat(2 << 20)).unwrap();
     let binary = dir.join("binary.toml");

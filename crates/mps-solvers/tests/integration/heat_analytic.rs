@@ -1,9 +1,7 @@
 //! Heat conduction against analytic solutions (reduced resolution; the full-resolution study
 //! is `examples/thermal_validation.rs`, written to `docs/thermal.md`).
 
-mod heat_support;
-
-use heat_support::{erf, erfc, Scene};
+use crate::heat_support::{erf, erfc, Scene};
 use mps_solvers::heat::{HeatSettings, HeatSolver, ThermalParticles, TimeScheme};
 use nalgebra::Vector2;
 

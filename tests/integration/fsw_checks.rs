@@ -12,7 +12,7 @@
 use mps_fsw::fsw_case::*;
 use mps_fsw::materials::{ConstantViscosity, HeatGeneration};
 use mps_fsw::mps_solvers::heat::TimeScheme;
-use mps_fsw::mps_solvers::ParticleKind;
+use mps_fsw::mps_solvers::{ParticleKind, ViscousForm};
 use nalgebra::{Vector2, Vector3};
 
 fn uniform_materials(eta: f64, rho: f64) -> FswMaterials {
@@ -55,8 +55,20 @@ fn annulus(r1: f64, r2: f64, l0: f64) -> Scene<2> {
     scene
 }
 
-#[test]
-fn rotating_probe_in_a_fixed_ring_gives_circular_couette_flow_and_closes_the_energy_balance() {
+/// What the circular-Couette check measures (see the module docs).
+struct CouetteFigures {
+    /// Relative L2 error of `u_theta` over the fluid.
+    l2: f64,
+    /// Stress-based torque over the exact one, minus 1.
+    torque_error: f64,
+    /// `|omega M - dissipation| / (omega M)`.
+    closure: f64,
+    /// Pair-term torque over the exact one.
+    pair_torque_ratio: f64,
+    report: FswStepReport,
+}
+
+fn circular_couette(form: ViscousForm) -> CouetteFigures {
     let (r1, r2, l0) = (1e-3, 3e-3, 0.1e-3);
     let (eta, rho) = (5.4, 2700.0);
     let rpm = 100.0;
@@ -66,6 +78,7 @@ fn rotating_probe_in_a_fixed_ring_gives_circular_couette_flow_and_closes_the_ene
         heat: true,
         air_h: 0.0,
         heat_scheme: TimeScheme::BackwardEuler,
+        viscous_form: form,
         ..FswPhysics::default()
     };
     let dt = 2e-4;
@@ -109,7 +122,7 @@ fn rotating_probe_in_a_fixed_ring_gives_circular_couette_flow_and_closes_the_ene
     let power = omega * r.loads.torque;
     let closure = (power - r.dissipation).abs() / power;
     eprintln!(
-        "circular Couette, l0 = (r2 - r1)/20: L2 {l2:.4}, torque {:.4e} vs {m_exact:.4e} N m/m ({:+.2} %), \
+        "circular Couette ({form:?}), l0 = (r2 - r1)/20: L2 {l2:.4}, torque {:.4e} vs {m_exact:.4e} N m/m ({:+.2} %), \
          omega M {power:.4e} W/m, dissipation {:.4e} W/m (closure {:.2} %), mechanical power {:.4e}; \
          pair-term torque {:.4e} ({:+.2} %)",
         r.loads.torque,
@@ -120,22 +133,50 @@ fn rotating_probe_in_a_fixed_ring_gives_circular_couette_flow_and_closes_the_ene
         r.loads.pair_torque,
         100.0 * (r.loads.pair_torque / m_exact - 1.0),
     );
-    assert!(l2 < 0.03, "relative L2 {l2}");
-    assert!(
-        closure < 0.05,
-        "omega M {power} vs dissipation {}",
-        r.dissipation
-    );
-    assert!((r.loads.torque / m_exact - 1.0).abs() < 0.1);
     // Pure rotation: the mechanical power is omega M (no traverse, no thread).
     assert!((r.loads.power - power).abs() < 1e-9 * power);
-    // The pair-term torque misses much of it: the vector MPS Laplacian does not conserve
-    // angular momentum (documented in ToolLoads and docs/fsw.md).
-    assert!(r.loads.pair_torque < 0.7 * m_exact);
     // The first wall layer's half cells carry a few per cent of it.
     assert!(r.interface_dissipation > 0.0 && r.interface_dissipation < 0.1 * r.dissipation);
     // 90 % of the dissipation is released as heat.
     assert!((r.plastic_heat - 0.9 * r.dissipation).abs() < 1e-9 * r.dissipation);
+    CouetteFigures {
+        l2,
+        torque_error: r.loads.torque / m_exact - 1.0,
+        closure,
+        pair_torque_ratio: r.loads.pair_torque / m_exact,
+        report: r,
+    }
+}
+
+#[test]
+fn rotating_probe_in_a_fixed_ring_gives_circular_couette_flow_and_closes_the_energy_balance() {
+    let f = circular_couette(ViscousForm::Laplacian);
+    assert!(f.l2 < 0.03, "relative L2 {}", f.l2);
+    assert!(f.closure < 0.05, "closure {}", f.closure);
+    assert!(f.torque_error.abs() < 0.1);
+    // The pair-term torque misses much of it: the vector MPS Laplacian does not conserve
+    // angular momentum (documented in ToolLoads and docs/fsw.md).
+    assert!(f.pair_torque_ratio < 0.7, "{}", f.pair_torque_ratio);
+    assert_eq!(f.report.mps.viscous.iterations.len(), 2);
+}
+
+/// The central-force viscous form in the same flow: the same profile, and its pair forces, which
+/// act along the lines of centres, transmit the whole torque.
+#[test]
+fn central_force_form_gives_circular_couette_flow_and_transmits_the_torque_through_its_pairs() {
+    let f = circular_couette(ViscousForm::CentralForce);
+    // Measured: L2 4.0 % (the Laplacian's 2.2 %: the pair-projected form has the larger error
+    // constant next to the walls, where the support is cut), closure 0.8 % (2.4 %), pair-term
+    // torque +2.4 % of the exact one (-45 %).
+    assert!(f.l2 < 0.05, "relative L2 {}", f.l2);
+    assert!(f.closure < 0.02, "closure {}", f.closure);
+    assert!(f.torque_error.abs() < 0.1);
+    assert!(
+        (f.pair_torque_ratio - 1.0).abs() < 0.1,
+        "pair torque / exact {}",
+        f.pair_torque_ratio
+    );
+    assert_eq!(f.report.mps.viscous.iterations.len(), 1);
 }
 
 /// A small 3-D scene: 4 mm probe 4 mm long, 8 mm shoulder, no tilt or traverse, 500 rpm, in a

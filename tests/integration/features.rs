@@ -11,9 +11,7 @@
 //! - the heat split closes;
 //! - a sweep of three points writes the combined table.
 
-mod common;
-
-use common::{tiny_plan, tiny_volume, validated};
+use crate::common::{tiny_plan, tiny_volume, validated};
 use mps_fsw::fsw_case::output::read_frame;
 use mps_fsw::fsw_case::sweep::{build_sweep, run_sweep};
 use mps_fsw::fsw_case::*;

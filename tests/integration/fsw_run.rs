@@ -5,10 +5,9 @@ use mps_fsw::fsw_case::*;
 use std::path::PathBuf;
 use std::process::Command;
 
-mod common;
-use common::tiny_plan;
+use crate::common::tiny_plan;
 
-const MODEL1: &str = include_str!("../scenes/model1_cylindrical.toml");
+const MODEL1: &str = include_str!("../../scenes/model1_cylindrical.toml");
 
 /// The plan-view scene shrunk to a few hundred particles and 20 steps.
 fn tiny_plan_view() -> String {

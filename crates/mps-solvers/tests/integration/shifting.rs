@@ -3,9 +3,7 @@
 //! treatment, carried fields through the step, thread-count independence and typed errors.
 #![allow(clippy::needless_range_loop)]
 
-mod common;
-
-use common::Rng;
+use crate::common::Rng;
 use mps_kernels::{
     number_density, InverseDistance, LatticeConstants, MinimumValue, NeighborList, NeighborSearch,
     OperatorContext, PeriodicBox, StandardGradient,
