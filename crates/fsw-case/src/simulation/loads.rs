@@ -4,7 +4,7 @@ use super::{lift, FswSimulation};
 use mps_kernels::{
     GradientScheme, LaplacianScheme, MinimumValue, StandardGradient, VariableCoefficientLaplacian,
 };
-use mps_solvers::{ParticleKind, StepError, ViscousForm};
+use mps_solvers::{ParticleKind, StepError};
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
@@ -29,7 +29,7 @@ use rayon::prelude::*;
 /// particles `i` and tool particles `j`,
 /// `f_ij = V [a_ij (u_j - u_i) - g_ij (P_j - P^_i)]` (`a_ij` the viscous Laplacian
 /// coefficients, `g_ij` the pressure-gradient weights), torque `a . sum (x_j - o) x f_ij`, power
-/// `sum f_ij . u_j` (with [`ViscousForm::CentralForce`] the viscous part is the central pair
+/// `sum f_ij . u_j` (with [`mps_solvers::ViscousForm::CentralForce`] the viscous part is the central pair
 /// force `(d + 2) a_ij e_ij (e_ij . (u_j - u_i))` the step used). The vector MPS Laplacian does not conserve angular momentum (a rigidly
 /// rotating neighbourhood exerts pair forces `a_ij omega a x r_ij` on each particle that cancel
 /// as forces but not as torques), so this torque misses a large part of the transmitted one in
@@ -111,7 +111,8 @@ impl<const D: usize> FswSimulation<D> {
     /// with the central form it does not. Evaluated on demand (at output steps).
     pub fn pair_dissipation(&mut self) -> Result<f64, StepError> {
         let vol = self.particle_volume();
-        let central = self.step.viscous.form == ViscousForm::CentralForce;
+        let form = self.step.viscous.form;
+        let factor = form.coefficient_factor(D);
         let p = &self.particles;
         let ctxs = self.step.contexts_at(&p.position)?;
         let ctx_l = ctxs.laplacian;
@@ -130,16 +131,8 @@ impl<const D: usize> FswSimulation<D> {
                 for (&j, &aij) in list.neighbors(i).iter().zip(a.iter()) {
                     let j = j as usize;
                     let du = p.velocity[j] - p.velocity[i];
-                    let c = if central {
-                        let rij = p.position[j] - p.position[i];
-                        let r = rij.norm();
-                        if r == 0.0 {
-                            continue;
-                        }
-                        (D + 2) as f64 * aij * (rij.dot(&du) / r).powi(2)
-                    } else {
-                        aij * du.norm_squared()
-                    };
+                    let rij = p.position[j] - p.position[i];
+                    let c = factor * aij * form.pair_projection(&rij, rij.norm(), &du).dot(&du);
                     // A workpiece pair is visited from both ends.
                     phi += if p.kind[j] == ParticleKind::Fluid {
                         0.5 * c
@@ -171,7 +164,8 @@ impl<const D: usize> FswSimulation<D> {
             coefficient: &self.step.viscous.eta,
         };
         let grad = MinimumValue(StandardGradient);
-        let central = self.step.viscous.form == ViscousForm::CentralForce;
+        let form = self.step.viscous.form;
+        let factor = form.coefficient_factor(D);
         let (is_tool, eta, vgrad) = (&self.is_tool, &self.step.viscous.eta, &self.grad);
         let surface = &*self.surface;
         let distance = |x: &Vector3<f64>| surface.distance(&motion.to_tool(x, t));
@@ -224,14 +218,8 @@ impl<const D: usize> FswSimulation<D> {
                             continue;
                         }
                         let du = p.velocity[j] - p.velocity[i];
-                        let viscous = if central {
-                            // (d + 2) a_ij e_ij (e_ij . (u_j - u_i)): along the line of centres.
-                            let rij = p.position[j] - p.position[i];
-                            let e = rij / rij.norm().max(f64::MIN_POSITIVE);
-                            e * (e.dot(&du) * (D + 2) as f64 * aij)
-                        } else {
-                            du * aij
-                        };
+                        let rij = p.position[j] - p.position[i];
+                        let viscous = form.pair_projection(&rij, rij.norm(), &du) * (factor * aij);
                         let fij = lift(&(viscous * vol - gij * ((p.pressure[j] - hat) * vol)));
                         out.pair_force += fij;
                         out.pair_torque += (lift(&p.position[j]) - origin).cross(&fij).dot(&axis);

@@ -52,6 +52,37 @@ pub enum ViscousForm {
 }
 
 impl ViscousForm {
+    /// The factor on the Laplacian's pair coefficient `a_ij`: 1 for the Laplacian, `d + 2`
+    /// for the central form (`d` the dimension).
+    pub fn coefficient_factor(self, d: usize) -> f64 {
+        match self {
+            Self::Laplacian => 1.0,
+            Self::CentralForce => (d + 2) as f64,
+        }
+    }
+
+    /// The velocity difference `du = u_j - u_i` of a pair as the form's pair force acts on it:
+    /// `du` for the Laplacian, `e_ij (e_ij . du)` for the central form, with
+    /// `e_ij = r_ij / r`, `r_ij = x_j - x_i` and `r = |r_ij|` (m; zero for coincident
+    /// particles, `r = 0`). The viscous pair force is this times
+    /// [`coefficient_factor`](Self::coefficient_factor)` a_ij`, its work rate that force dotted
+    /// with `du`.
+    pub fn pair_projection<const D: usize>(
+        self,
+        r_ij: &SVector<f64, D>,
+        r: f64,
+        du: &SVector<f64, D>,
+    ) -> SVector<f64, D> {
+        match self {
+            Self::Laplacian => *du,
+            Self::CentralForce if r > 0.0 => {
+                let e = r_ij / r;
+                e * e.dot(du)
+            }
+            Self::CentralForce => SVector::zeros(),
+        }
+    }
+
     /// The form's name as a scene file spells it (`"laplacian"`, `"central_force"`).
     pub fn name(self) -> &'static str {
         match self {
@@ -303,7 +334,7 @@ impl<const D: usize> ViscousTerm<D> for ImplicitViscosity {
         // Rows of the matrix per unknown: D coupled rows for the central form, one scalar row
         // (shared by the D components) for the Laplacian.
         let block = if central { D } else { 1 };
-        let form_factor = if central { (D + 2) as f64 } else { 1.0 };
+        let form_factor = self.form.coefficient_factor(D);
         let rows = ViscousRows {
             ctx,
             eta: &self.eta,
@@ -377,14 +408,8 @@ impl<const D: usize> ViscousTerm<D> for ImplicitViscosity {
                     if r < ctx.r_e() {
                         let aij = base * rows.coefficient(i, j, r);
                         let du = u[resolve(images, fixed, j)] - u[i];
-                        if central {
-                            if r > 0.0 {
-                                let e = (ctx.positions()[j] - ctx.positions()[i]) / r;
-                                b += e * (e.dot(&du) * aij);
-                            }
-                        } else {
-                            b += du * aij;
-                        }
+                        let rij = ctx.positions()[j] - ctx.positions()[i];
+                        b += self.form.pair_projection(&rij, r, &du) * aij;
                     }
                 }
             }
