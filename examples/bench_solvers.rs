@@ -122,7 +122,7 @@ fn viscous_solve<const D: usize>(
     Ok((
         start.elapsed().as_secs_f64(),
         stats.setup_seconds,
-        stats.iterations,
+        stats.iterations.to_vec(),
         stats.unknowns,
     ))
 }

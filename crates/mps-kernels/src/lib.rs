@@ -45,6 +45,7 @@ mod least_squares;
 pub mod neighbor;
 pub mod periodic;
 pub mod permutation;
+pub mod pieces;
 pub mod stencil;
 pub mod vector_ops;
 pub mod verlet;

@@ -15,6 +15,7 @@
 use crate::error::{check_len, check_radius, KernelError, Result};
 use crate::periodic::PeriodicBox;
 use crate::permutation::Permutation;
+use crate::pieces::{for_each_piece, resize_with_headroom};
 use nalgebra::SVector;
 use rayon::prelude::*;
 
@@ -93,11 +94,12 @@ impl NeighborList {
             .unwrap_or(0)
     }
     /// Takes the storage out (leaving an empty list), for reuse by a rebuild.
-    pub(crate) fn take_parts(&mut self) -> (Vec<usize>, Vec<u32>, Vec<f64>) {
+    pub(crate) fn take_parts(&mut self) -> (Vec<usize>, Vec<u32>, Vec<f64>, Vec<f64>) {
         (
             std::mem::take(&mut self.offsets),
             std::mem::take(&mut self.indices),
             std::mem::take(&mut self.distances),
+            std::mem::take(&mut self.periods),
         )
     }
 
@@ -107,22 +109,15 @@ impl NeighborList {
         offsets: Vec<usize>,
         indices: Vec<u32>,
         distances: Vec<f64>,
+        periods: Vec<f64>,
     ) -> Self {
         Self {
             radius,
             offsets,
             indices,
             distances,
-            periods: Vec::new(),
+            periods,
         }
-    }
-
-    /// The same list marked as built in a periodic box of `periods` (m, 0 on non-periodic axes;
-    /// empty for a non-periodic list): its distances must be minimum-image distances.
-    pub(crate) fn with_periods(mut self, periods: &[f64]) -> Self {
-        self.periods.clear();
-        self.periods.extend_from_slice(periods);
-        self
     }
 
     /// Builds a list from raw CSR parts, checking their consistency.
@@ -173,6 +168,8 @@ struct CellGrid<const D: usize> {
     /// Positions in sorted (cell) order.
     sorted_pos: Vec<SVector<f64, D>>,
     cell_of: Vec<u32>,
+    /// Counting-sort cursors, one per cell (kept between rebuilds).
+    fill: Vec<u32>,
 }
 
 impl<const D: usize> Default for CellGrid<D> {
@@ -186,6 +183,7 @@ impl<const D: usize> Default for CellGrid<D> {
             sorted: Vec::new(),
             sorted_pos: Vec::new(),
             cell_of: Vec::new(),
+            fill: Vec::new(),
         }
     }
 }
@@ -297,12 +295,15 @@ impl<const D: usize> CellGrid<D> {
             self.cell_start[c + 1] += self.cell_start[c];
         }
         self.sorted.resize(n, 0);
-        let mut fill: Vec<u32> = self.cell_start[..ncells].to_vec();
+        let mut fill = std::mem::take(&mut self.fill);
+        fill.clear();
+        fill.extend_from_slice(&self.cell_start[..ncells]);
         for (i, &c) in self.cell_of.iter().enumerate() {
             let slot = &mut fill[c as usize];
             self.sorted[*slot as usize] = i as u32;
             *slot += 1;
         }
+        self.fill = fill;
         self.sorted_pos.clear();
         match &self.periodic {
             None => self
@@ -546,22 +547,20 @@ impl<const D: usize> NeighborSearch<D> {
                 list.offsets.push(acc);
             }
         }
-        list.indices.resize(total, 0);
-        list.distances.resize(total, 0.0);
-        let mut idx_rest = list.indices.as_mut_slice();
-        let mut dist_rest = list.distances.as_mut_slice();
-        let mut parts = Vec::with_capacity(nchunks);
-        for buf in &self.chunks {
-            let (a, b) = idx_rest.split_at_mut(buf.len);
-            let (c, d) = dist_rest.split_at_mut(buf.len);
-            parts.push((a, c, buf));
-            idx_rest = b;
-            dist_rest = d;
-        }
-        parts.into_par_iter().for_each(|(idx, dist, buf)| {
-            idx.copy_from_slice(&buf.indices[..buf.len]);
-            dist.copy_from_slice(&buf.distances[..buf.len]);
-        });
+        resize_with_headroom(&mut list.indices, total, 0);
+        resize_with_headroom(&mut list.distances, total, 0.0);
+        // Chunk c's entries start at the offset of its first row.
+        let first = |c: usize| list.offsets[(c * CHUNK_ROWS).min(n)];
+        for_each_piece(
+            0..nchunks,
+            (list.indices.as_mut_slice(), list.distances.as_mut_slice()),
+            &|c| (first(c), first(c)),
+            &|c, (idx, dist): (&mut [u32], &mut [f64])| {
+                let buf = &self.chunks[c];
+                idx.copy_from_slice(&buf.indices[..buf.len]);
+                dist.copy_from_slice(&buf.distances[..buf.len]);
+            },
+        );
         Ok(())
     }
 

@@ -14,6 +14,7 @@
 use crate::error::{check_radius, KernelError, Result};
 use crate::neighbor::{NeighborList, NeighborSearch};
 use crate::periodic::PeriodicBox;
+use crate::pieces::{for_each_piece, resize_with_headroom};
 use nalgebra::SVector;
 use rayon::prelude::*;
 
@@ -220,8 +221,8 @@ pub(crate) fn filter_with<const D: usize>(
             // Room for every candidate (grown, never shrunk: nothing is cleared per call).
             let most = list.offsets()[rows.end] - list.offsets()[rows.start];
             if idx.len() < most {
-                idx.resize(most, 0);
-                dist.resize(most, 0.0);
+                resize_with_headroom(idx, most, 0);
+                resize_with_headroom(dist, most, 0.0);
             }
             counts.clear();
             let mut k = 0;
@@ -246,7 +247,7 @@ pub(crate) fn filter_with<const D: usize>(
             }
             *len = k;
         });
-    let (mut offsets, mut indices, mut distances) = out.take_parts();
+    let (mut offsets, mut indices, mut distances, mut periods_out) = out.take_parts();
     offsets.clear();
     offsets.reserve(n + 1);
     offsets.push(0);
@@ -257,26 +258,21 @@ pub(crate) fn filter_with<const D: usize>(
             offsets.push(acc);
         }
     }
-    indices.resize(acc, 0);
-    distances.resize(acc, 0.0);
-    let mut pieces = Vec::with_capacity(tasks);
-    let (mut idx_rest, mut dist_rest) = (indices.as_mut_slice(), distances.as_mut_slice());
-    for ((ci, cd), &len) in chunks
-        .indices
-        .iter()
-        .zip(&chunks.distances)
-        .zip(&chunks.lens)
-    {
-        let (a, a_rest) = std::mem::take(&mut idx_rest).split_at_mut(len);
-        let (b, b_rest) = std::mem::take(&mut dist_rest).split_at_mut(len);
-        idx_rest = a_rest;
-        dist_rest = b_rest;
-        pieces.push((a, b, &ci[..len], &cd[..len]));
-    }
-    pieces.into_par_iter().for_each(|(a, b, ci, cd)| {
-        a.copy_from_slice(ci);
-        b.copy_from_slice(cd);
-    });
-    *out = NeighborList::from_trusted_parts(radius, offsets, indices, distances)
-        .with_periods(list.periods().unwrap_or(&[]));
+    resize_with_headroom(&mut indices, acc, 0);
+    resize_with_headroom(&mut distances, acc, 0.0);
+    // Each task's rows start at the offset of its first row.
+    let first = |t: usize| offsets[(t * FILTER_ROWS).min(n)];
+    for_each_piece(
+        0..tasks,
+        (indices.as_mut_slice(), distances.as_mut_slice()),
+        &|t| (first(t), first(t)),
+        &|t, (a, b): (&mut [u32], &mut [f64])| {
+            let len = chunks.lens[t];
+            a.copy_from_slice(&chunks.indices[t][..len]);
+            b.copy_from_slice(&chunks.distances[t][..len]);
+        },
+    );
+    periods_out.clear();
+    periods_out.extend_from_slice(list.periods().unwrap_or(&[]));
+    *out = NeighborList::from_trusted_parts(radius, offsets, indices, distances, periods_out);
 }

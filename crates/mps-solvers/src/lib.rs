@@ -57,6 +57,6 @@ pub use step::{
 };
 pub use surface::{SecondaryCriterion, SurfaceDetection};
 pub use viscous::{
-    ExplicitViscosity, ImplicitViscosity, NoViscosity, ViscousForm, ViscousStats, ViscousTerm,
-    ViscousWarmStart,
+    ComponentIterations, ExplicitViscosity, ImplicitViscosity, NoViscosity, ViscousForm,
+    ViscousMethod, ViscousStats, ViscousTerm, ViscousWarmStart,
 };

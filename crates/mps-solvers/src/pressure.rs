@@ -24,10 +24,12 @@
 //! as MPS-Basic does. Negative pressures can be clamped to zero after the solve (default on).
 
 use crate::error::{check_len, StepError};
+use crate::linear::partition::ROWS_PER_SLAB;
 use crate::linear::{
     assemble_stencil, CsrMatrix, KnownValues, LinearSolver, SlabPartition, StencilRows, UnknownMap,
 };
 use crate::particles::ParticleKind;
+use mps_kernels::pieces::resize_with_headroom;
 use mps_kernels::{filter_within, NeighborList, OperatorContext, WeightFunction};
 use std::time::Instant;
 
@@ -226,6 +228,8 @@ pub struct PressureSystem {
     rhs: Vec<f64>,
     matrix: CsrMatrix,
     current: NeighborList,
+    partition: SlabPartition,
+    map: UnknownMap,
 }
 
 /// The PPE stencil (times -1): `d_i = alpha_c rho / dt^2`, `c_ij = (2d/(lambda n0)) w_ij`
@@ -361,8 +365,11 @@ impl PressureSystem {
             }
         }
         let candidate = &self.candidate;
-        let partition = SlabPartition::slabs(ctx.positions(), |i| candidate[i], r_e * (1.0 + 1e-9));
-        let map = UnknownMap::partitioned(&partition, |i| candidate[i])?;
+        let width = r_e * (1.0 + 1e-9);
+        let partition = &mut self.partition;
+        partition.rebuild(ctx.positions(), |i| candidate[i], width, ROWS_PER_SLAB);
+        self.map.repartition(partition, |i| candidate[i])?;
+        let map = &self.map;
         let rows = PressureRows {
             ctx,
             kind,
@@ -376,7 +383,7 @@ impl PressureSystem {
             components: 1,
         };
         assemble_stencil(
-            (&map, None),
+            (map, None),
             (list, r_e),
             &rows,
             known,
@@ -387,7 +394,7 @@ impl PressureSystem {
             *r -= source.source(p as usize, input);
         }
         self.x.clear();
-        self.x.resize(map.n_unknowns(), 0.0);
+        resize_with_headroom(&mut self.x, map.n_unknowns(), 0.0);
         map.gather(pressure, &mut self.x)?;
         let assemble_seconds = t0.elapsed().as_secs_f64();
         let matrix = &self.matrix;

@@ -60,6 +60,9 @@ mod resume;
 
 pub use builder::{DefaultStep, StepBuilder};
 
+/// Rows per parallel task of the pressure correction.
+const CORRECTION_ROWS: usize = 512;
+
 /// Prescribed velocity of wall and dummy particles as a function of time (moving walls, the tool).
 pub trait WallMotion<const D: usize>: Sync {
     /// Velocity (m/s) of fixed particle `i` at position `x` (m) and time `t` (s).
@@ -430,6 +433,8 @@ pub struct SemiImplicitStep<const D: usize, W, V, S, G, L, M = StaticWalls> {
     div: Vec<f64>,
     p_grad: Vec<f64>,
     du: Vec<SVector<f64, D>>,
+    /// Pressure-gradient stencil buffers, one per chunk of [`CORRECTION_ROWS`] rows.
+    row_scratch: Vec<Vec<SVector<f64, D>>>,
     regularisation: RegularisationWork<D>,
     time: f64,
     step: u64,
@@ -477,6 +482,7 @@ where
             div: Vec::new(),
             p_grad: Vec::new(),
             du: Vec::new(),
+            row_scratch: Vec::new(),
             regularisation: RegularisationWork::default(),
             time: 0.0,
             step: 0,
@@ -804,25 +810,31 @@ where
             let pg = &self.p_grad;
             let kind = &p.kind;
             let factor = -dt / cfg.rho;
+            // One stencil buffer per chunk of rows, kept between steps.
+            self.row_scratch
+                .resize_with(n.div_ceil(CORRECTION_ROWS), Vec::new);
             self.du
-                .par_iter_mut()
+                .par_chunks_mut(CORRECTION_ROWS)
+                .zip(self.row_scratch.par_iter_mut())
                 .enumerate()
-                .for_each_init(Vec::new, |g, (i, du)| {
-                    if kind[i] != ParticleKind::Fluid {
-                        *du = SVector::zeros();
-                        return;
+                .for_each(|(t, (chunk, g))| {
+                    for (i, du) in (t * CORRECTION_ROWS..).zip(chunk.iter_mut()) {
+                        if kind[i] != ParticleKind::Fluid {
+                            *du = SVector::zeros();
+                            continue;
+                        }
+                        scheme.row_weights(&ctx_g, i, g);
+                        let hat = scheme.reference_value(&ctx_g, i, pg);
+                        let grad = list
+                            .neighbors(i)
+                            .iter()
+                            .zip(g.iter())
+                            .filter(|(&j, _)| kind[j as usize] != ParticleKind::Dummy)
+                            .fold(SVector::<f64, D>::zeros(), |acc, (&j, gk)| {
+                                acc + gk * (pg[j as usize] - hat)
+                            });
+                        *du = grad * factor;
                     }
-                    scheme.row_weights(&ctx_g, i, g);
-                    let hat = scheme.reference_value(&ctx_g, i, pg);
-                    let grad = list
-                        .neighbors(i)
-                        .iter()
-                        .zip(g.iter())
-                        .filter(|(&j, _)| kind[j as usize] != ParticleKind::Dummy)
-                        .fold(SVector::<f64, D>::zeros(), |acc, (&j, gk)| {
-                            acc + gk * (pg[j as usize] - hat)
-                        });
-                    *du = grad * factor;
                 });
         }
         p.velocity

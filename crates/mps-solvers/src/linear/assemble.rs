@@ -14,8 +14,9 @@
 //! Dirichlet couplings `a_ij phi_j` (j in K) are subtracted on the right-hand side.
 
 use super::csr::{build_rows, check_index_range};
-use super::partition::{RowGroups, SlabPartition};
+use super::partition::{RowGroups, SlabPartition, MAX_SLABS};
 use super::{CsrMatrix, SolverError};
+use mps_kernels::pieces::resize_with_headroom;
 use rayon::prelude::*;
 
 /// Marker for "no unknown" in [`UnknownMap`]'s particle table.
@@ -26,7 +27,7 @@ const NONE: u32 = u32::MAX;
 /// particle order ([`from_fn`](Self::from_fn)), or group by group of a [`SlabPartition`]
 /// ([`partitioned`](Self::partitioned), increasing particle order inside each group), which
 /// lets the IC(0) preconditioner work on the groups in parallel.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq, Default)]
 pub struct UnknownMap {
     to_unknown: Vec<u32>,
     to_particle: Vec<u32>,
@@ -70,36 +71,51 @@ impl UnknownMap {
         partition: &SlabPartition,
         is_unknown: impl Fn(usize) -> bool,
     ) -> Result<Self, SolverError> {
+        let mut map = Self::default();
+        map.repartition(partition, is_unknown)?;
+        Ok(map)
+    }
+
+    /// [`partitioned`](Self::partitioned) into `self`, reusing its storage (the implicit solves
+    /// renumber their unknowns every step and allocate nothing for it).
+    pub fn repartition(
+        &mut self,
+        partition: &SlabPartition,
+        is_unknown: impl Fn(usize) -> bool,
+    ) -> Result<(), SolverError> {
         let n_particles = partition.len();
         if n_particles >= NONE as usize {
             return Err(SolverError::IndexOverflow { n: n_particles });
         }
         let ng = partition.n_groups();
-        let mut bounds = vec![0usize; ng + 1];
+        // Group sizes, then their bounds (at most 2 MAX_SLABS - 1 groups).
+        let mut bounds = [0usize; 2 * MAX_SLABS];
         for i in (0..n_particles).filter(|&i| is_unknown(i)) {
             bounds[partition.group(i) + 1] += 1;
         }
         for g in 0..ng {
             bounds[g + 1] += bounds[g];
         }
-        let mut next = bounds[..ng].to_vec();
-        let mut to_unknown = vec![NONE; n_particles];
-        let mut to_particle = vec![0u32; bounds[ng]];
-        for (i, t) in to_unknown.iter_mut().enumerate() {
+        let mut next = bounds;
+        self.to_unknown.clear();
+        self.to_unknown.resize(n_particles, NONE);
+        self.to_particle.clear();
+        resize_with_headroom(&mut self.to_particle, bounds[ng], 0);
+        for (i, t) in self.to_unknown.iter_mut().enumerate() {
             if is_unknown(i) {
                 let slot = &mut next[partition.group(i)];
                 *t = *slot as u32;
-                to_particle[*slot] = i as u32;
+                self.to_particle[*slot] = i as u32;
                 *slot += 1;
             }
         }
-        let groups = RowGroups::new(bounds, partition.n_interior())
-            .unwrap_or_else(|| RowGroups::single(to_particle.len()));
-        Ok(Self {
-            to_unknown,
-            to_particle,
-            groups,
-        })
+        if !self
+            .groups
+            .set_bounds(&bounds[..=ng], partition.n_interior())
+        {
+            self.groups.set_single(self.to_particle.len());
+        }
+        Ok(())
     }
 
     /// Row groups of the unknowns (one group unless built by [`partitioned`](Self::partitioned)).

@@ -502,7 +502,8 @@ impl CsrMatrix {
     pub(crate) fn unsorted_storage(
         &mut self,
         n: usize,
-        groups: RowGroups,
+        groups: &RowGroups,
+        scale: usize,
     ) -> (
         &mut Vec<usize>,
         &mut Vec<u32>,
@@ -511,7 +512,7 @@ impl CsrMatrix {
     ) {
         self.n = n;
         self.sorted = false;
-        self.groups = groups;
+        self.groups.set_scaled(groups, scale, n);
         (
             &mut self.row_ptr,
             &mut self.col_idx,

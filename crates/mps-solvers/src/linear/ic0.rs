@@ -41,6 +41,7 @@
 use super::partition::RowGroups;
 use super::precond::Preconditioner;
 use super::{CsrMatrix, LinearOperator, SolverError};
+use mps_kernels::pieces::{for_each_piece, resize_with_headroom, try_for_each_piece};
 use rayon::prelude::*;
 
 /// Relative threshold below which an IC(0) pivot counts as failed.
@@ -167,25 +168,23 @@ impl Ic0 {
             }
         }
         let nnz = self.l_ptr[n];
-        self.l_col.resize(nnz, 0);
-        self.a_low.resize(nnz, 0.0);
-        self.l_val.resize(nnz, 0.0);
-        self.inv_diag.resize(n, 0.0);
+        resize_with_headroom(&mut self.l_col, nnz, 0);
+        resize_with_headroom(&mut self.a_low, nnz, 0.0);
+        resize_with_headroom(&mut self.l_val, nnz, 0.0);
+        resize_with_headroom(&mut self.inv_diag, n, 0.0);
         // Fill row by row: disjoint slices of l_col / a_low per chunk of rows.
         let l_ptr = &self.l_ptr;
         let sorted = csr.is_sorted();
-        let mut pieces = Vec::with_capacity(n.div_ceil(ROWS_PER_TASK));
-        let (mut cols, mut vals) = (self.l_col.as_mut_slice(), self.a_low.as_mut_slice());
-        for lo in (0..n).step_by(ROWS_PER_TASK) {
-            let hi = (lo + ROWS_PER_TASK).min(n);
-            let len = l_ptr[hi] - l_ptr[lo];
-            let (c, c_rest) = std::mem::take(&mut cols).split_at_mut(len);
-            let (v, v_rest) = std::mem::take(&mut vals).split_at_mut(len);
-            cols = c_rest;
-            vals = v_rest;
-            pieces.push((lo..hi, c, v));
-        }
-        pieces.into_par_iter().for_each(|(rows, c, v)| {
+        let lo = |t: usize| (t * ROWS_PER_TASK).min(n);
+        let tasks = n.div_ceil(ROWS_PER_TASK);
+        let storage = (self.l_col.as_mut_slice(), self.a_low.as_mut_slice());
+        let start = |t: usize| (l_ptr[lo(t)], l_ptr[lo(t)]);
+        for_each_piece(0..tasks, storage, &start, &|t,
+                                                    (c, v): (
+            &mut [u32],
+            &mut [f64],
+        )| {
+            let rows = lo(t)..lo(t + 1);
             let base = l_ptr[rows.start];
             for i in rows {
                 let (s, e) = (l_ptr[i] - base, l_ptr[i + 1] - base);
@@ -251,7 +250,7 @@ impl Ic0 {
         }
         // The separator entries of each interior column, for the interiors' gather.
         self.sep_ptr.clear();
-        self.sep_ptr.resize(sep_start + 1, 0);
+        resize_with_headroom(&mut self.sep_ptr, sep_start + 1, 0);
         for i in sep_start..n {
             for &c in &l_col[l_ptr[i]..l_ptr[i + 1] - 1] {
                 if (c as usize) < sep_start {
@@ -263,7 +262,7 @@ impl Ic0 {
             self.sep_ptr[i + 1] += self.sep_ptr[i];
         }
         self.sep_entry.clear();
-        self.sep_entry.resize(self.sep_ptr[sep_start], (0, 0));
+        resize_with_headroom(&mut self.sep_entry, self.sep_ptr[sep_start], (0, 0));
         let mut next = self.sep_ptr[..sep_start].to_vec();
         for i in sep_start..n {
             let row = l_ptr[i]..l_ptr[i + 1] - 1;
@@ -276,30 +275,6 @@ impl Ic0 {
             }
         }
         true
-    }
-
-    /// Splits `L`'s values and inverse diagonal into the slices of each group (in group order).
-    fn group_slices<'a>(
-        groups: &RowGroups,
-        l_ptr: &[usize],
-        mut vals: &'a mut [f32],
-        mut inv: &'a mut [f64],
-    ) -> Vec<GroupSlice<'a>> {
-        let mut out = Vec::with_capacity(groups.len());
-        for g in 0..groups.len() {
-            let rows = groups.range(g);
-            let (v, v_rest) =
-                std::mem::take(&mut vals).split_at_mut(l_ptr[rows.end] - l_ptr[rows.start]);
-            let (d, d_rest) = std::mem::take(&mut inv).split_at_mut(rows.len());
-            vals = v_rest;
-            inv = d_rest;
-            out.push(GroupSlice {
-                rows,
-                vals: v,
-                inv_diag: d,
-            });
-        }
-        out
     }
 
     /// Factorises the rows of one group; `done` holds the values and inverse diagonal of every
@@ -376,43 +351,35 @@ impl Ic0 {
         let sep_entry = l_ptr[sep_row];
         let (int_vals, sep_vals) = self.l_val.split_at_mut(sep_entry);
         let (int_inv, sep_inv) = self.inv_diag.split_at_mut(sep_row);
-        let interior_groups = RowGroups::new(groups.bounds()[..=m].to_vec(), m)
-            .unwrap_or_else(|| RowGroups::single(sep_row));
-        let mut interiors = Self::group_slices(&interior_groups, l_ptr, int_vals, int_inv);
-        let first_err = |results: Vec<Result<(), (usize, f64)>>| results.into_iter().collect();
         let n = self.n;
-        let r: Result<(), (usize, f64)> = first_err(
-            interiors
-                .par_iter_mut()
-                .map(|g| {
-                    with_work_row(n, |w| {
-                        Self::factor_rows(l_ptr, l_col, a_low, alpha, (&[], &[]), g, w)
-                    })
+        // Group g's values and inverse diagonal start at entry l_ptr[bounds[g]], row bounds[g].
+        let start = |g: usize| (l_ptr[groups.bounds()[g]], groups.bounds()[g]);
+        let factor_group =
+            |g: usize, vals: &mut [f32], inv_diag: &mut [f64], done: (&[f32], &[f64])| {
+                let mut own = GroupSlice {
+                    rows: groups.range(g),
+                    vals,
+                    inv_diag,
+                };
+                with_work_row(n, |w| {
+                    Self::factor_rows(l_ptr, l_col, a_low, alpha, done, &mut own, w)
                 })
-                .collect(),
-        );
-        r?;
-        if groups.len() == m {
-            return Ok(());
-        }
-        let sep_bounds: Vec<usize> = groups.bounds()[m..].iter().map(|b| b - sep_row).collect();
-        let n_sep = sep_bounds.len() - 1;
-        let sep_groups = RowGroups::new(sep_bounds, n_sep).unwrap_or_else(|| RowGroups::single(0));
-        let sep_lptr: Vec<usize> = l_ptr[sep_row..].iter().map(|p| p - sep_entry).collect();
-        let mut seps = Self::group_slices(&sep_groups, &sep_lptr, sep_vals, sep_inv);
-        for g in &mut seps {
-            g.rows = g.rows.start + sep_row..g.rows.end + sep_row;
-        }
+            };
+        // The interiors at once, then the separators (which read the interiors).
+        try_for_each_piece(
+            0..m,
+            (&mut *int_vals, &mut *int_inv),
+            &start,
+            &|g, (v, d): (&mut [f32], &mut [f64])| factor_group(g, v, d, (&[], &[])),
+        )?;
         let done = (&*int_vals, &*int_inv);
-        first_err(
-            seps.par_iter_mut()
-                .map(|g| {
-                    with_work_row(n, |w| {
-                        Self::factor_rows(l_ptr, l_col, a_low, alpha, done, g, w)
-                    })
-                })
-                .collect(),
-        )
+        try_for_each_piece(m..groups.len(), (sep_vals, sep_inv), &start, &|g,
+                                                                           (v, d): (
+            &mut [f32],
+            &mut [f64],
+        )| {
+            factor_group(g, v, d, done)
+        })
     }
 
     /// Forward sweep `L y = r` over the rows `rows` for `K` interleaved vectors; `y` holds the
@@ -469,44 +436,45 @@ impl Ic0 {
         }
         let m = groups.n_interior();
         let sep_row = groups.bounds()[m];
+        // Group g's K interleaved values start at K bounds[g].
+        let start = |g: usize| groups.bounds()[g] * K;
         // Forward: interiors in parallel (each reads only its own rows), then separators (read
         // the interiors and their own rows).
         {
             let (zi, zs) = z.split_at_mut(sep_row * K);
-            split_groups(groups, 0..m, 0, K, zi)
-                .into_par_iter()
-                .for_each(|(rows, zg)| self.forward_local::<K>(rows, r, &[], zg));
+            for_each_piece(0..m, &mut *zi, &start, &|g, zg: &mut [f64]| {
+                self.forward_local::<K>(groups.range(g), r, &[], zg)
+            });
             let zi = &*zi;
-            split_groups(groups, m..groups.len(), sep_row, K, zs)
-                .into_par_iter()
-                .for_each(|(rows, zg)| self.forward_local::<K>(rows, r, zi, zg));
+            for_each_piece(m..groups.len(), zs, &start, &|g, zg: &mut [f64]| {
+                self.forward_local::<K>(groups.range(g), r, zi, zg)
+            });
         }
         // Backward: separators (their lower columns in the interiors are left to the interiors'
         // gather), then interiors with the separator entries of their columns gathered.
         {
             let (zi, zs) = z.split_at_mut(sep_row * K);
-            split_groups(groups, m..groups.len(), sep_row, K, zs)
-                .into_par_iter()
-                .for_each(|(rows, zg)| self.backward_local::<K>(rows, zg));
+            for_each_piece(m..groups.len(), &mut *zs, &start, &|g, zg: &mut [f64]| {
+                self.backward_local::<K>(groups.range(g), zg)
+            });
             let zs = &*zs;
-            split_groups(groups, 0..m, 0, K, zi)
-                .into_par_iter()
-                .for_each(|(rows, zg)| {
-                    let start = rows.start;
-                    for i in rows.clone() {
-                        let mut acc = [0.0f64; K];
-                        for &(j, p) in &self.sep_entry[self.sep_ptr[i]..self.sep_ptr[i + 1]] {
-                            let (l, j) = (f64::from(self.l_val[p]), (j as usize - sep_row) * K);
-                            for q in 0..K {
-                                acc[q] += l * zs[j + q];
-                            }
-                        }
+            for_each_piece(0..m, zi, &start, &|g, zg: &mut [f64]| {
+                let rows = groups.range(g);
+                let start = rows.start;
+                for i in rows.clone() {
+                    let mut acc = [0.0f64; K];
+                    for &(j, p) in &self.sep_entry[self.sep_ptr[i]..self.sep_ptr[i + 1]] {
+                        let (l, j) = (f64::from(self.l_val[p]), (j as usize - sep_row) * K);
                         for q in 0..K {
-                            zg[(i - start) * K + q] -= acc[q];
+                            acc[q] += l * zs[j + q];
                         }
                     }
-                    self.backward_local::<K>(rows, zg);
-                });
+                    for q in 0..K {
+                        zg[(i - start) * K + q] -= acc[q];
+                    }
+                }
+                self.backward_local::<K>(rows, zg);
+            });
         }
     }
 
@@ -594,26 +562,6 @@ fn with_work_row<T>(n: usize, f: impl FnOnce(&mut [f64]) -> T) -> T {
     })
 }
 
-/// Cuts `v` (the interleaved values of the rows from `first_row`, `k` per row) into the slices of
-/// the groups `gs`, with their row ranges.
-fn split_groups<'a>(
-    groups: &RowGroups,
-    gs: std::ops::Range<usize>,
-    first_row: usize,
-    k: usize,
-    mut v: &'a mut [f64],
-) -> Vec<(std::ops::Range<usize>, &'a mut [f64])> {
-    let mut out = Vec::with_capacity(gs.len());
-    for g in gs {
-        let rows = groups.range(g);
-        debug_assert!(rows.start >= first_row);
-        let (a, rest) = std::mem::take(&mut v).split_at_mut(rows.len() * k);
-        v = rest;
-        out.push((rows, a));
-    }
-    out
-}
-
 impl Preconditioner for Ic0 {
     fn name(&self) -> &'static str {
         "ic0"
@@ -626,12 +574,11 @@ impl Preconditioner for Ic0 {
             .ok_or(SolverError::RequiresAssembledMatrix { who: "IC(0)" })?;
         self.n = csr.dim();
         self.copy_pattern(csr)?;
-        let groups = csr.groups().clone();
-        self.groups = if self.check_groups(&groups) {
-            groups
+        if self.check_groups(csr.groups()) {
+            self.groups.clone_from(csr.groups());
         } else {
-            RowGroups::single(self.n)
-        };
+            self.groups.set_single(self.n);
+        }
         let mut alpha = 0.0;
         let mut attempt = 0;
         loop {

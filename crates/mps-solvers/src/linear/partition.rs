@@ -30,10 +30,24 @@ pub const MAX_SLABS: usize = 16;
 
 /// Row groups of an ordered system: `bounds[g]..bounds[g + 1]` are the rows of group `g`; groups
 /// `0..n_interior` are the interiors, the rest the separators (see the [module docs](self)).
-#[derive(Clone, Debug, PartialEq, Eq, Default)]
+#[derive(Debug, PartialEq, Eq, Default)]
 pub struct RowGroups {
     bounds: Vec<usize>,
     n_interior: usize,
+}
+
+impl Clone for RowGroups {
+    fn clone(&self) -> Self {
+        Self {
+            bounds: self.bounds.clone(),
+            n_interior: self.n_interior,
+        }
+    }
+    /// Reuses `self`'s storage (the step copies a matrix's groups every solve).
+    fn clone_from(&mut self, source: &Self) {
+        self.bounds.clone_from(&source.bounds);
+        self.n_interior = source.n_interior;
+    }
 }
 
 impl RowGroups {
@@ -45,15 +59,48 @@ impl RowGroups {
         }
     }
 
-    /// Groups from their row bounds (`bounds[0] = 0`, non-decreasing) and the number of interior
-    /// groups; `None` when the bounds are not a valid partition.
-    pub fn new(bounds: Vec<usize>, n_interior: usize) -> Option<Self> {
-        let ok = bounds.len() >= 2
+    /// Makes `self` one group of `n` rows ([`single`](Self::single)) in its own storage.
+    pub fn set_single(&mut self, n: usize) {
+        self.bounds.clear();
+        self.bounds.extend_from_slice(&[0, n]);
+        self.n_interior = 1;
+    }
+
+    /// Makes `self` the groups of `bounds` ([`new`](Self::new)) in its own storage; `false`
+    /// (and `self` unchanged) when they are not a valid partition.
+    pub fn set_bounds(&mut self, bounds: &[usize], n_interior: usize) -> bool {
+        let ok = Self::valid(bounds, n_interior);
+        if ok {
+            self.bounds.clear();
+            self.bounds.extend_from_slice(bounds);
+            self.n_interior = n_interior;
+        }
+        ok
+    }
+
+    /// Makes `self` the groups of `source` with every bound times `scale` (each unknown `scale`
+    /// rows), in its own storage; one group of `n` rows when the result is not valid.
+    pub fn set_scaled(&mut self, source: &RowGroups, scale: usize, n: usize) {
+        self.bounds.clear();
+        self.bounds.extend(source.bounds.iter().map(|&b| b * scale));
+        self.n_interior = source.n_interior;
+        if !Self::valid(&self.bounds, self.n_interior) {
+            self.set_single(n);
+        }
+    }
+
+    fn valid(bounds: &[usize], n_interior: usize) -> bool {
+        bounds.len() >= 2
             && bounds[0] == 0
             && bounds.windows(2).all(|w| w[0] <= w[1])
             && n_interior >= 1
-            && n_interior < bounds.len();
-        ok.then_some(Self { bounds, n_interior })
+            && n_interior < bounds.len()
+    }
+
+    /// Groups from their row bounds (`bounds[0] = 0`, non-decreasing) and the number of interior
+    /// groups; `None` when the bounds are not a valid partition.
+    pub fn new(bounds: Vec<usize>, n_interior: usize) -> Option<Self> {
+        Self::valid(&bounds, n_interior).then_some(Self { bounds, n_interior })
     }
 
     /// Number of rows covered.
@@ -129,6 +176,20 @@ impl SlabPartition {
         width: f64,
         rows_per_slab: usize,
     ) -> Self {
+        let mut partition = Self::default();
+        partition.rebuild(positions, selected, width, rows_per_slab);
+        partition
+    }
+
+    /// [`slabs_of_size`](Self::slabs_of_size) into `self`, reusing its storage (the implicit
+    /// solves repartition every step and allocate nothing for it).
+    pub fn rebuild<const D: usize>(
+        &mut self,
+        positions: &[SVector<f64, D>],
+        selected: impl Fn(usize) -> bool + Sync,
+        width: f64,
+        rows_per_slab: usize,
+    ) {
         let n = positions.len();
         let mut lo = [f64::INFINITY; D];
         let mut hi = [f64::NEG_INFINITY; D];
@@ -158,50 +219,50 @@ impl SlabPartition {
         // A power of two, so that 2, 4, 8 or 16 threads share the interiors evenly (the count
         // never depends on the thread count itself).
         let m = prev_power_of_two(by_size.min(by_extent).clamp(1, MAX_SLABS));
+        self.group.clear();
         if m == 1 || width.is_nan() || width <= 0.0 {
-            return Self::single(n);
+            self.group.resize(n, 0);
+            self.n_interior = 1;
+            return;
         }
         // Cut coordinates at the count quantiles, from a fine histogram (O(n), deterministic).
         const BINS: usize = 4096;
         let scale = BINS as f64 / extent;
         let bin = |x: f64| (((x - lo[axis]) * scale) as usize).min(BINS - 1);
-        let mut hist = vec![0usize; BINS];
+        let mut hist = [0usize; BINS];
         for (i, p) in positions.iter().enumerate() {
             if selected(i) {
                 hist[bin(p[axis])] += 1;
             }
         }
-        let mut cuts = Vec::with_capacity(m - 1);
+        let mut cuts = [0.0f64; MAX_SLABS - 1];
+        let mut n_cuts = 0;
         let mut acc = 0usize;
         let mut next = 1;
         for (b, &h) in hist.iter().enumerate() {
             acc += h;
             while next < m && acc * m >= next * count {
-                cuts.push(lo[axis] + (b + 1) as f64 / scale);
+                cuts[n_cuts] = lo[axis] + (b + 1) as f64 / scale;
+                n_cuts += 1;
                 next += 1;
             }
         }
+        let cuts = &cuts[..n_cuts];
         let half = 0.5 * width;
-        let group = positions
-            .iter()
-            .map(|p| {
-                let x = p[axis];
-                let mut g = 0usize;
-                for (k, &c) in cuts.iter().enumerate() {
-                    if (x - c).abs() < half {
-                        return (m + k) as u16;
-                    }
-                    if x >= c {
-                        g = k + 1;
-                    }
+        self.group.extend(positions.iter().map(|p| {
+            let x = p[axis];
+            let mut g = 0usize;
+            for (k, &c) in cuts.iter().enumerate() {
+                if (x - c).abs() < half {
+                    return (m + k) as u16;
                 }
-                g as u16
-            })
-            .collect();
-        Self {
-            group,
-            n_interior: m,
-        }
+                if x >= c {
+                    g = k + 1;
+                }
+            }
+            g as u16
+        }));
+        self.n_interior = m;
     }
 
     /// Number of groups (interiors and separators).

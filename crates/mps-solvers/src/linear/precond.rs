@@ -6,6 +6,7 @@
 
 use super::dot::hadamard;
 use super::{LinearOperator, SolverError};
+use mps_kernels::pieces::resize_with_headroom;
 use rayon::prelude::*;
 
 /// A preconditioner: an approximation `M` of `A` whose inverse is cheap to apply.
@@ -113,7 +114,7 @@ impl Preconditioner for Jacobi {
     fn setup(&mut self, op: &dyn LinearOperator) -> Result<(), SolverError> {
         self.ready = false;
         let n = op.dim();
-        self.inv_diag.resize(n, 0.0);
+        resize_with_headroom(&mut self.inv_diag, n, 0.0);
         if !op.diagonal(&mut self.inv_diag) {
             return Err(SolverError::RequiresDiagonal { who: "Jacobi" });
         }

@@ -1,6 +1,7 @@
 //! The [`LinearSolver`] trait and the input checks shared by its implementations.
 
 use super::{LinearOperator, SolveStats, SolverError, SolverSettings};
+use mps_kernels::pieces::resize_with_headroom;
 use std::time::Instant;
 
 /// A solver for `A x = b` with a square operator `A`.
@@ -170,7 +171,7 @@ pub(crate) fn ready_preconditioner<P: super::Preconditioner>(
 pub(crate) fn ensure_len(v: &mut Vec<f64>, n: usize) {
     if v.len() != n {
         v.clear();
-        v.resize(n, 0.0);
+        resize_with_headroom(v, n, 0.0);
     }
 }
 

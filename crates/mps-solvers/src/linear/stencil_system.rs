@@ -17,6 +17,7 @@
 //! parallel passes (count, fill); storage is reused between calls.
 
 use super::{CsrMatrix, SolverError, UnknownMap};
+use mps_kernels::pieces::{resize_with_headroom, try_for_each_piece};
 use mps_kernels::NeighborList;
 use rayon::prelude::*;
 
@@ -69,36 +70,31 @@ fn coupled_pairs<'a, S: StencilRows>(
         })
 }
 
-/// The unknowns `0..nu` cut into tasks of [`ROWS_PER_TASK`], each with its disjoint slices of
-/// the matrix storage and the right-hand side: unknown `u` owns the `block` rows from
-/// `row_ptr[u * block]` and `k` right-hand-side values.
-#[allow(clippy::type_complexity)]
-fn row_pieces<'a>(
+/// The storage of a task's rows: column indices, values, right-hand side.
+type RowStorage<'a> = (&'a mut [u32], &'a mut [f64], &'a mut [f64]);
+
+/// Runs `fill(rows, storage)` in parallel over the unknowns `0..nu` cut into tasks of
+/// [`ROWS_PER_TASK`]: unknown `u` owns the `block` matrix rows from `row_ptr[u * block]` and `k`
+/// right-hand-side values. The first error in row order is returned; nothing is allocated.
+fn fill_tasks<F>(
     row_ptr: &[usize],
     (nu, block, k): (usize, usize, usize),
-    col_idx: &'a mut [u32],
-    values: &'a mut [f64],
-    rhs: &'a mut [f64],
-) -> Vec<(
-    std::ops::Range<usize>,
-    &'a mut [u32],
-    &'a mut [f64],
-    &'a mut [f64],
-)> {
-    let mut pieces = Vec::with_capacity(nu.div_ceil(ROWS_PER_TASK));
-    let (mut cols, mut vals, mut rh) = (col_idx, values, rhs);
-    for lo in (0..nu).step_by(ROWS_PER_TASK) {
-        let hi = (lo + ROWS_PER_TASK).min(nu);
-        let len = row_ptr[hi * block] - row_ptr[lo * block];
-        let (c, c_rest) = std::mem::take(&mut cols).split_at_mut(len);
-        let (v, v_rest) = std::mem::take(&mut vals).split_at_mut(len);
-        let (r, r_rest) = std::mem::take(&mut rh).split_at_mut((hi - lo) * k);
-        cols = c_rest;
-        vals = v_rest;
-        rh = r_rest;
-        pieces.push((lo..hi, c, v, r));
-    }
-    pieces
+    storage: RowStorage<'_>,
+    fill: &F,
+) -> Result<(), SolverError>
+where
+    F: Fn(std::ops::Range<usize>, RowStorage<'_>) -> Result<(), SolverError> + Sync,
+{
+    let lo = |t: usize| (t * ROWS_PER_TASK).min(nu);
+    try_for_each_piece(
+        0..nu.div_ceil(ROWS_PER_TASK),
+        storage,
+        &|t| {
+            let u = lo(t);
+            (row_ptr[u * block], row_ptr[u * block], u * k)
+        },
+        &|t, piece| fill(lo(t)..lo(t + 1), piece),
+    )
 }
 
 /// Assembles the reduced system of the module docs into `matrix` and the Dirichlet part of the
@@ -151,10 +147,10 @@ pub fn assemble_stencil<S: StencilRows>(
     let to_particle = map.particles();
     let (indices, distances) = (list.indices(), list.distances());
     let couples = |j: usize, r: f64| r < r_max && rows.participates(j);
-    let (row_ptr, col_idx, values, diag_pos) = matrix.unsorted_storage(nu, map.groups().clone());
+    let (row_ptr, col_idx, values, diag_pos) = matrix.unsorted_storage(nu, map.groups(), 1);
     // Pass 1: row lengths (the diagonal plus the couplings to unknowns).
     row_ptr.clear();
-    row_ptr.resize(nu + 1, 0);
+    resize_with_headroom(row_ptr, nu + 1, 0);
     row_ptr[1..]
         .par_iter_mut()
         .with_min_len(ROWS_PER_TASK)
@@ -171,18 +167,19 @@ pub fn assemble_stencil<S: StencilRows>(
         row_ptr[u + 1] += row_ptr[u];
     }
     let nnz = row_ptr[nu];
-    col_idx.resize(nnz, 0);
-    values.resize(nnz, 0.0);
+    resize_with_headroom(col_idx, nnz, 0);
+    resize_with_headroom(values, nnz, 0.0);
     diag_pos.clear();
     diag_pos.extend_from_slice(&row_ptr[..nu]);
     rhs.clear();
-    rhs.resize(nu * k, 0.0);
+    resize_with_headroom(rhs, nu * k, 0.0);
     // Pass 2: fill disjoint slices of rows.
     let row_ptr = &*row_ptr;
-    let pieces = row_pieces(row_ptr, (nu, 1, k), col_idx, values, rhs);
-    let results: Vec<Result<(), SolverError>> = pieces
-        .into_par_iter()
-        .map(|(urange, c, v, r)| {
+    fill_tasks(
+        row_ptr,
+        (nu, 1, k),
+        (col_idx, values, rhs),
+        &|urange, (c, v, r)| {
             let base = row_ptr[urange.start];
             for u in urange.clone() {
                 let i = to_particle[u] as usize;
@@ -224,9 +221,8 @@ pub fn assemble_stencil<S: StencilRows>(
                 v[diag_at] = diag;
             }
             Ok(())
-        })
-        .collect();
-    results.into_iter().collect()
+        },
+    )
 }
 
 /// Assembles the **pair-projected (central-force) block stencil** of `D` coupled components:
@@ -277,13 +273,12 @@ pub fn assemble_central_stencil<S: StencilRows, const D: usize>(
     let to_particle = map.particles();
     let (indices, distances) = (list.indices(), list.distances());
     let couples = |j: usize, r: f64| r < r_max && r > 0.0 && rows.participates(j);
-    let bounds: Vec<usize> = map.groups().bounds().iter().map(|&b| b * D).collect();
-    let groups = super::RowGroups::new(bounds, map.groups().n_interior())
-        .unwrap_or_else(|| super::RowGroups::single(nu * D));
-    let (row_ptr, col_idx, values, diag_pos) = matrix.unsorted_storage(nu * D, groups);
+    let (row_ptr, col_idx, values, diag_pos) = matrix.unsorted_storage(nu * D, map.groups(), D);
     // Pass 1: the coupled unknown neighbours of every unknown (each of its D rows holds
-    // D (1 + m) entries).
-    let mut coupled = vec![0usize; nu + 1];
+    // D (1 + m) entries), counted in the diagonal-position storage (overwritten below).
+    let coupled = diag_pos;
+    coupled.clear();
+    resize_with_headroom(coupled, nu + 1, 0);
     coupled[1..]
         .par_iter_mut()
         .with_min_len(ROWS_PER_TASK)
@@ -297,7 +292,7 @@ pub fn assemble_central_stencil<S: StencilRows, const D: usize>(
                 .count();
         });
     row_ptr.clear();
-    row_ptr.resize(nu * D + 1, 0);
+    resize_with_headroom(row_ptr, nu * D + 1, 0);
     for u in 0..nu {
         let len = D * (1 + coupled[u + 1]);
         for a in 0..D {
@@ -305,18 +300,19 @@ pub fn assemble_central_stencil<S: StencilRows, const D: usize>(
         }
     }
     let nnz = row_ptr[nu * D];
-    col_idx.resize(nnz, 0);
-    values.resize(nnz, 0.0);
-    diag_pos.clear();
-    diag_pos.extend_from_slice(&row_ptr[..nu * D]);
+    resize_with_headroom(col_idx, nnz, 0);
+    resize_with_headroom(values, nnz, 0.0);
+    coupled.clear();
+    coupled.extend_from_slice(&row_ptr[..nu * D]);
     rhs.clear();
-    rhs.resize(nu * D, 0.0);
+    resize_with_headroom(rhs, nu * D, 0.0);
     // Pass 2: fill the D rows of disjoint groups of unknowns.
     let row_ptr = &*row_ptr;
-    let pieces = row_pieces(row_ptr, (nu, D, D), col_idx, values, rhs);
-    let results: Vec<Result<(), SolverError>> = pieces
-        .into_par_iter()
-        .map(|(urange, c, v, r)| {
+    fill_tasks(
+        row_ptr,
+        (nu, D, D),
+        (col_idx, values, rhs),
+        &|urange, (c, v, r)| {
             let base = row_ptr[urange.start * D];
             for u in urange.clone() {
                 let i = to_particle[u] as usize;
@@ -378,9 +374,8 @@ pub fn assemble_central_stencil<S: StencilRows, const D: usize>(
                 }
             }
             Ok(())
-        })
-        .collect();
-    results.into_iter().collect()
+        },
+    )
 }
 
 #[cfg(test)]

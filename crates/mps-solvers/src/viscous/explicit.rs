@@ -110,8 +110,8 @@ impl<const D: usize> ViscousTerm<D> for ExplicitViscosity {
         }
         check_output(u)?;
         Ok(ViscousStats {
-            method: "explicit".into(),
-            iterations: Vec::new(),
+            method: ViscousMethod::Explicit,
+            iterations: ComponentIterations::default(),
             relative_residual: 0.0,
             unknowns: 0,
             viscous_number: number,

@@ -1,6 +1,7 @@
 //! Implicit (theta-scheme) viscosity in its two pair forms, the Laplacian and the central force.
 
 use super::*;
+use mps_kernels::pieces::resize_with_headroom;
 
 /// Default relative tolerance of the implicit viscous solve. The right-hand side is
 /// `(rho/dt) u^k + rho g` plus wall terms, so a relative residual of 1e-8 bounds the velocity error
@@ -130,6 +131,8 @@ pub struct ImplicitViscosity {
     rhs: Vec<f64>,
     x: Vec<f64>,
     current: mps_kernels::NeighborList,
+    partition: SlabPartition,
+    map: UnknownMap,
     /// `u*` of the last prediction, `D` values per particle (empty before the first).
     last_prediction: Vec<f64>,
 }
@@ -170,6 +173,8 @@ impl ImplicitViscosity {
             rhs: Vec::new(),
             x: Vec::new(),
             current: mps_kernels::NeighborList::default(),
+            partition: SlabPartition::default(),
+            map: UnknownMap::default(),
             last_prediction: Vec::new(),
         }
     }
@@ -315,8 +320,11 @@ impl<const D: usize> ViscousTerm<D> for ImplicitViscosity {
             filter_within(ctx.list(), ctx.positions(), ctx.r_e(), &mut self.current);
             &self.current
         };
-        let partition = SlabPartition::slabs(ctx.positions(), active, ctx.r_e() * (1.0 + 1e-9));
-        let map = UnknownMap::partitioned(&partition, active)?;
+        let width = ctx.r_e() * (1.0 + 1e-9);
+        self.partition
+            .rebuild(ctx.positions(), active, width, ROWS_PER_SLAB);
+        self.map.repartition(&self.partition, active)?;
+        let map = &self.map;
         let nu = map.n_unknowns();
         // Couplings to a free image go to its source's unknown.
         self.columns.clear();
@@ -344,7 +352,7 @@ impl<const D: usize> ViscousTerm<D> for ImplicitViscosity {
         };
         if central {
             assemble_central_stencil(
-                (&map, Some(&self.columns)),
+                (map, Some(&self.columns)),
                 (list, ctx.r_e()),
                 ctx.positions(),
                 &rows,
@@ -358,7 +366,7 @@ impl<const D: usize> ViscousTerm<D> for ImplicitViscosity {
                 components: D,
             };
             assemble_stencil(
-                (&map, Some(&self.columns)),
+                (map, Some(&self.columns)),
                 (list, ctx.r_e()),
                 &rows,
                 known,
@@ -387,8 +395,10 @@ impl<const D: usize> ViscousTerm<D> for ImplicitViscosity {
                 p.refresh(fixed, u);
             }
             return Ok(ViscousStats {
-                method: format!("implicit {}", self.solver.name()),
-                iterations: vec![0; D],
+                method: ViscousMethod::Implicit {
+                    solver: self.solver.name(),
+                },
+                iterations: ComponentIterations::from_slice(&[0; D]),
                 relative_residual: 0.0,
                 unknowns: 0,
                 viscous_number: dt * rate,
@@ -423,7 +433,7 @@ impl<const D: usize> ViscousTerm<D> for ImplicitViscosity {
         let previous = self.warm_start == ViscousWarmStart::PreviousPrediction
             && self.last_prediction.len() == n * D;
         self.x.clear();
-        self.x.resize(nu * D, 0.0);
+        resize_with_headroom(&mut self.x, nu * D, 0.0);
         for (x, &p) in self.x.chunks_exact_mut(D).zip(map.particles()) {
             let i = p as usize;
             if previous {
@@ -465,8 +475,10 @@ impl<const D: usize> ViscousTerm<D> for ImplicitViscosity {
         self.last_prediction
             .extend(u.iter().flat_map(|v| v.iter().copied()));
         Ok(ViscousStats {
-            method: format!("implicit {}", self.solver.name()),
-            iterations: stats[..solves].iter().map(|s| s.iterations).collect(),
+            method: ViscousMethod::Implicit {
+                solver: self.solver.name(),
+            },
+            iterations: ComponentIterations::from_fn(solves, |c| stats[c].iterations),
             relative_residual: stats[..solves]
                 .iter()
                 .map(|s| s.relative_residual)

@@ -53,6 +53,7 @@ use images::{is_active, resolve};
 pub use implicit::{ImplicitViscosity, ViscousForm, ViscousWarmStart, DEFAULT_VISCOUS_TOLERANCE};
 
 use crate::error::{check_len, StepError};
+use crate::linear::partition::ROWS_PER_SLAB;
 use crate::linear::{
     assemble_central_stencil, assemble_stencil, make_solver, CsrMatrix, KnownValues, LinearSolver,
     SlabPartition, SolveStats, SolverError, SolverKind, SolverSettings, StencilRows, UnknownMap,
@@ -66,14 +67,72 @@ use nalgebra::SVector;
 use rayon::prelude::*;
 use std::time::Instant;
 
+/// Which viscous model ran in a prediction.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum ViscousMethod {
+    /// No viscosity (body force only).
+    #[default]
+    None,
+    /// The explicit MPS Laplacian.
+    Explicit,
+    /// The implicit solve, with the name of its linear solver (`"pcg-ic0"`, ...).
+    Implicit {
+        /// [`LinearSolver::name`] of the solver.
+        solver: &'static str,
+    },
+}
+
+impl std::fmt::Display for ViscousMethod {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::None => f.write_str("none"),
+            Self::Explicit => f.write_str("explicit"),
+            Self::Implicit { solver } => write!(f, "implicit {solver}"),
+        }
+    }
+}
+
+/// Linear-solver iterations of one prediction, one count per solve (at most three: one per
+/// velocity component, or one for a coupled system); a slice through `Deref`. Kept inline, so
+/// that a step report allocates nothing.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct ComponentIterations {
+    counts: [usize; 3],
+    len: usize,
+}
+
+impl ComponentIterations {
+    /// The counts of `counts` (at most three; any further ones are dropped).
+    pub fn from_slice(counts: &[usize]) -> Self {
+        Self::from_fn(counts.len(), |c| counts[c])
+    }
+
+    /// `len` counts (at most three), count `c` from `count(c)`.
+    pub fn from_fn(len: usize, count: impl Fn(usize) -> usize) -> Self {
+        let len = len.min(3);
+        let mut counts = [0; 3];
+        for (c, n) in counts.iter_mut().enumerate().take(len) {
+            *n = count(c);
+        }
+        Self { counts, len }
+    }
+}
+
+impl std::ops::Deref for ComponentIterations {
+    type Target = [usize];
+    fn deref(&self) -> &[usize] {
+        &self.counts[..self.len]
+    }
+}
+
 /// Statistics of one viscous prediction.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct ViscousStats {
-    /// Which model ran (`"none"`, `"explicit"`, `"implicit pcg-jacobi"`, ...).
-    pub method: String,
+    /// Which model ran.
+    pub method: ViscousMethod,
     /// Linear-solver iterations, one entry per velocity component (one entry for the coupled
     /// system of [`ViscousForm::CentralForce`]; empty for explicit models).
-    pub iterations: Vec<usize>,
+    pub iterations: ComponentIterations,
     /// Largest final relative residual `||b - A x|| / ||b||` over the components (0 for explicit).
     pub relative_residual: f64,
     /// Number of unknowns of the implicit system (free, non-image particles); 0 for explicit.
@@ -244,8 +303,8 @@ impl<const D: usize> ViscousTerm<D> for NoViscosity {
             .for_each(|(v, _)| *v += g * dt);
         check_output(u)?;
         Ok(ViscousStats {
-            method: "none".into(),
-            iterations: Vec::new(),
+            method: ViscousMethod::None,
+            iterations: ComponentIterations::default(),
             relative_residual: 0.0,
             unknowns: 0,
             viscous_number: 0.0,
