@@ -329,6 +329,13 @@ pub struct StepReport {
     pub regularisation: RegularisationStats,
     /// Pressure solve statistics.
     pub pressure: PressureStats,
+    /// Rate at which the pressure correction changed the kinetic energy of the particles,
+    /// `sum_i m_i (u*_i . du_i + |du_i|^2 / 2) / dt` with `du_i = -(dt/rho) <grad P>_i` and
+    /// `m_i = rho l0^D` (W in 3-D, W per metre of depth in 2-D). An exact projection of the
+    /// velocity onto a divergence-free field removes kinetic energy (`<= 0`); the discrete MPS
+    /// correction need not (the minimum-value gradient's pair forces are all repulsive), and
+    /// what it adds is dissipated by the viscous term of the next steps.
+    pub correction_power: f64,
     /// Viscous prediction statistics.
     pub viscous: ViscousStats,
     /// Wall-clock seconds of the whole step.
@@ -435,6 +442,8 @@ pub struct SemiImplicitStep<const D: usize, W, V, S, G, L, M = StaticWalls> {
     du: Vec<SVector<f64, D>>,
     /// Pressure-gradient stencil buffers, one per chunk of [`CORRECTION_ROWS`] rows.
     row_scratch: Vec<Vec<SVector<f64, D>>>,
+    /// Kinetic-energy change of the correction per unit mass, per particle.
+    ke_change: Vec<f64>,
     regularisation: RegularisationWork<D>,
     time: f64,
     step: u64,
@@ -483,6 +492,7 @@ where
             p_grad: Vec::new(),
             du: Vec::new(),
             row_scratch: Vec::new(),
+            ke_change: Vec::new(),
             regularisation: RegularisationWork::default(),
             time: 0.0,
             step: 0,
@@ -837,14 +847,20 @@ where
                     }
                 });
         }
+        // Kinetic energy the correction adds per unit mass, u* . du + |du|^2 / 2, per particle.
+        self.ke_change.resize(n, 0.0);
         p.velocity
             .par_iter_mut()
             .zip(p.position.par_iter_mut())
             .zip(self.du.par_iter())
-            .for_each(|((u, x), du)| {
+            .zip(self.ke_change.par_iter_mut())
+            .for_each(|(((u, x), du), e)| {
+                *e = u.dot(du) + 0.5 * du.norm_squared();
                 *u += du;
                 *x += du * dt;
             });
+        let correction_power =
+            crate::linear::dot::sum(&self.ke_change) * cfg.rho * cfg.l0.powi(D as i32) / dt;
 
         // 8. regularisation after the correction (shifting), periodic wrap.
         let regularisation = if Regularisation::<D>::acts_after_correction(&cfg.regularisation) {
@@ -936,6 +952,7 @@ where
             regularisation,
             pressure,
             viscous,
+            correction_power,
             seconds: secs(start, t_end),
             stages,
         })

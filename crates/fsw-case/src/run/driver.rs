@@ -175,11 +175,6 @@ impl<'a, const D: usize> Driver<'a, D> {
                 self.observers.sample(&self.sim)?;
             }
             if s % scene.output_every as u64 == 0 || s == total {
-                let time = self.sim.time();
-                let pair_dissipation = self
-                    .sim
-                    .pair_dissipation()
-                    .map_err(|source| SimError::Step { time, source })?;
                 let sim = &self.sim;
                 let mean_under = sim
                     .mean_temperature_near_tool(shoulder, depth)
@@ -220,7 +215,10 @@ impl<'a, const D: usize> Driver<'a, D> {
                     shares[3],
                     asym.0,
                     asym.1,
-                    pair_dissipation,
+                    r.mps.viscous.pair_dissipation * sim.particle_volume(),
+                    r.mps.viscous.wall_power * sim.particle_volume(),
+                    r.mps.viscous.damping_per_mass * sim.particle_mass(),
+                    r.mps.correction_power,
                     r.mps.seconds + r.heat.map_or(0.0, |h| h.seconds),
                 ];
                 let diagnostics = self.diagnostics.measure(sim).row(D);

@@ -93,9 +93,16 @@ impl RunError {
 /// process phase ([`Phase::code`]: 0 plunge, 1 dwell, 2 weld); `shoulder_depth_m` the depth of
 /// the shoulder face's centre below the plate's top (negative above it); the heat shares are
 /// those of [`HeatSplit`] (fractions of `heat_generated_J`); then the asymmetry shares
-/// `f_RA`, `f_AR` of [`crate::tracers`], then `pair_dissipation_W`
-/// ([`FswSimulation::pair_dissipation`]). `step_seconds` (wall-clock) stays the last column.
-pub const SERIES_COLUMNS: [&str; 29] = [
+/// `f_RA`, `f_AR` of [`crate::tracers`], then the energy balance of the step's own viscous
+/// pair forces at the prediction `u*`: `pair_dissipation_W`
+/// ([`mps_solvers::ViscousStats::pair_dissipation`] times `l0^D`), `viscous_wall_power_W`
+/// (the power the tool and the walls put in through those forces,
+/// [`mps_solvers::ViscousStats::wall_power`] times `l0^D`), `viscous_damping_W` (backward
+/// Euler's own dissipation, [`mps_solvers::ViscousStats::damping_per_mass`] times the particle
+/// mass) and `correction_power_W` (the kinetic energy the pressure correction added per
+/// second, [`mps_solvers::StepReport::correction_power`]).
+/// `step_seconds` (wall-clock) stays the last column.
+pub const SERIES_COLUMNS: [&str; 32] = [
     "time_s",
     "peak_temperature_K",
     "mean_temperature_under_shoulder_K",
@@ -124,6 +131,9 @@ pub const SERIES_COLUMNS: [&str; 29] = [
     "retreating_share_on_advancing_side",
     "advancing_share_on_retreating_side",
     "pair_dissipation_W",
+    "viscous_wall_power_W",
+    "viscous_damping_W",
+    "correction_power_W",
     "step_seconds",
 ];
 

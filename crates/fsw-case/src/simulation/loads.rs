@@ -96,56 +96,6 @@ impl<const D: usize> FswSimulation<D> {
         Ok(())
     }
 
-    /// The **pair dissipation** of the current state (W; W/m in 2-D): the rate at which the
-    /// step's own discrete viscous pair forces do work,
-    ///
-    /// ```text
-    /// Phi_pair = V sum_{pairs i<j, one at least workpiece} a_ij |u_j - u_i|^2              (Laplacian)
-    /// Phi_pair = V sum_{pairs i<j, one at least workpiece} (d + 2) a_ij (e_ij . (u_j - u_i))^2 (central force)
-    /// ```
-    ///
-    /// (`a_ij = (2d/(lambda n0)) eta_ij w_ij`, `V = l0^D`), the discrete counterpart of
-    /// `integral 2 eta D:D` that the tool's pair power feeds. Unlike `sum 3 eta epsdot^2 V`, it
-    /// needs no velocity gradient, so it is not smoothed over the kernel's support; with the
-    /// Laplacian it also counts the "dissipation" of rigid rotation (`a_ij |omega x r_ij|^2`),
-    /// with the central form it does not. Evaluated on demand (at output steps).
-    pub fn pair_dissipation(&mut self) -> Result<f64, StepError> {
-        let vol = self.particle_volume();
-        let form = self.step.viscous.form;
-        let factor = form.coefficient_factor(D);
-        let p = &self.particles;
-        let ctxs = self.step.contexts_at(&p.position)?;
-        let ctx_l = ctxs.laplacian;
-        let list = ctx_l.list();
-        let visc = VariableCoefficientLaplacian {
-            coefficient: &self.step.viscous.eta,
-        };
-        let per_particle: Vec<f64> = (0..p.len())
-            .into_par_iter()
-            .map_init(Vec::new, |a, i| {
-                if p.kind[i] != ParticleKind::Fluid {
-                    return 0.0;
-                }
-                LaplacianScheme::<D>::row_coefficients(&visc, &ctx_l, i, a);
-                let mut phi = 0.0;
-                for (&j, &aij) in list.neighbors(i).iter().zip(a.iter()) {
-                    let j = j as usize;
-                    let du = p.velocity[j] - p.velocity[i];
-                    let rij = p.position[j] - p.position[i];
-                    let c = factor * aij * form.pair_projection(&rij, rij.norm(), &du).dot(&du);
-                    // A workpiece pair is visited from both ends.
-                    phi += if p.kind[j] == ParticleKind::Fluid {
-                        0.5 * c
-                    } else {
-                        c
-                    };
-                }
-                phi * vol
-            })
-            .collect();
-        Ok(per_particle.iter().sum())
-    }
-
     /// Force, torque and power of the tool on the workpiece, stress- and pair-based (see
     /// [`ToolLoads`]).
     pub(super) fn tool_loads(&mut self) -> Result<ToolLoads, StepError> {

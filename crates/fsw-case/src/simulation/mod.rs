@@ -276,12 +276,14 @@ impl<const D: usize> FswSimulation<D> {
         let eta0 = materials.viscosity.eta(0.0, physics.ambient);
         crate::error::positive("viscosity at rest", eta0, "Pa s")?;
         let eta = vec![eta0; n];
-        let viscous = ImplicitViscosity::new(eta)
+        let mut viscous = ImplicitViscosity::new(eta)
             .with_solver(physics.viscous_solver)
             .with_form(physics.viscous_form)
             .with_settings(SolverSettings::with_relative_tolerance(
                 physics.viscous_tolerance,
             ));
+        // The run's energy columns come from the step's own pair forces.
+        viscous.energy_audit = true;
         let walls = ToolKinematics::new(motion, &scene.roles);
         let step = SemiImplicitStep::new(
             cfg,
@@ -377,6 +379,10 @@ impl<const D: usize> FswSimulation<D> {
     /// Particle volume `l0^D` (m^D).
     pub fn particle_volume(&self) -> f64 {
         self.l0.powi(D as i32)
+    }
+    /// Mass of one particle in the momentum equation, `rho l0^D` (kg; kg/m in 2-D).
+    pub fn particle_mass(&self) -> f64 {
+        self.step.config().rho * self.particle_volume()
     }
     /// The tool motion.
     pub fn motion(&self) -> &ToolMotion {

@@ -115,6 +115,9 @@ impl<const D: usize> ViscousTerm<D> for ExplicitViscosity {
             relative_residual: 0.0,
             unknowns: 0,
             viscous_number: number,
+            damping_per_mass: 0.0,
+            pair_dissipation: 0.0,
+            wall_power: 0.0,
             setup_seconds: 0.0,
             seconds: start.elapsed().as_secs_f64(),
         })

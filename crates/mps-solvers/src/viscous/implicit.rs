@@ -121,6 +121,10 @@ pub struct ImplicitViscosity {
     pub warm_start: ViscousWarmStart,
     /// Discretisation of the viscous term (default: the MPS Laplacian).
     pub form: ViscousForm,
+    /// Whether each prediction also computes its energy figures at `u*`
+    /// ([`ViscousStats::pair_dissipation`], [`ViscousStats::wall_power`]): one more pass over
+    /// the pairs. Off by default.
+    pub energy_audit: bool,
     kind: SolverKind,
     theta: f64,
     settings: SolverSettings,
@@ -131,6 +135,7 @@ pub struct ImplicitViscosity {
     rhs: Vec<f64>,
     x: Vec<f64>,
     current: mps_kernels::NeighborList,
+    energy: Vec<[f64; 2]>,
     partition: SlabPartition,
     map: UnknownMap,
     /// `u*` of the last prediction, `D` values per particle (empty before the first).
@@ -163,6 +168,7 @@ impl ImplicitViscosity {
             images: None,
             warm_start: ViscousWarmStart::default(),
             form: ViscousForm::default(),
+            energy_audit: false,
             kind: SolverKind::default(),
             theta: 1.0,
             settings,
@@ -173,6 +179,7 @@ impl ImplicitViscosity {
             rhs: Vec::new(),
             x: Vec::new(),
             current: mps_kernels::NeighborList::default(),
+            energy: Vec::new(),
             partition: SlabPartition::default(),
             map: UnknownMap::default(),
             last_prediction: Vec::new(),
@@ -285,6 +292,53 @@ impl<const D: usize, W: WeightFunction> StencilRows for ViscousRows<'_, D, W> {
     fn coefficient(&self, i: usize, j: usize, r: f64) -> f64 {
         self.factor * harmonic_mean(self.eta[i], self.eta[j]) * self.ctx.pair_weight(r)
     }
+}
+
+/// The pair dissipation and the walls' power of a prediction's own pair forces at `u*` (W per
+/// m^D of particle volume, see [`ViscousStats::pair_dissipation`]) over the unknown
+/// `particles`; per unknown in parallel into `energy`, summed in particle order.
+#[allow(clippy::too_many_arguments)]
+fn energy_at_prediction<const D: usize, W: WeightFunction>(
+    energy: &mut Vec<[f64; 2]>,
+    particles: &[u32],
+    (images, form, theta): (Option<&PeriodicImages>, ViscousForm, f64),
+    ctx: &OperatorContext<'_, D, W>,
+    list: &mps_kernels::NeighborList,
+    rows: &ViscousRows<'_, D, W>,
+    fixed: &[bool],
+    u: &[SVector<f64, D>],
+) -> (f64, f64) {
+    let (r_e, x) = (ctx.r_e(), ctx.positions());
+    energy.resize(particles.len(), [0.0; 2]);
+    energy
+        .par_iter_mut()
+        .zip(particles.par_iter())
+        .for_each(|(e, &p)| {
+            let i = p as usize;
+            let (mut phi, mut wall) = (0.0, 0.0);
+            for (&j, &r) in list.neighbors(i).iter().zip(list.neighbor_distances(i)) {
+                let j = j as usize;
+                if r >= r_e {
+                    continue;
+                }
+                let src = resolve(images, fixed, j);
+                let du = u[src] - u[i];
+                // The coefficients carry theta; the pair force on i is c proj(du).
+                let c = rows.coefficient(i, j, r) / theta;
+                let f = form.pair_projection(&(x[j] - x[i]), r, &du) * c;
+                if is_active(images, fixed, src) {
+                    // A pair of unknowns is visited from both ends.
+                    phi += 0.5 * f.dot(&du);
+                } else {
+                    phi += f.dot(&du);
+                    wall += f.dot(&u[src]);
+                }
+            }
+            *e = [phi, wall];
+        });
+    energy
+        .iter()
+        .fold((0.0, 0.0), |(a, b), e| (a + e[0], b + e[1]))
 }
 
 impl<const D: usize> ViscousTerm<D> for ImplicitViscosity {
@@ -402,6 +456,9 @@ impl<const D: usize> ViscousTerm<D> for ImplicitViscosity {
                 relative_residual: 0.0,
                 unknowns: 0,
                 viscous_number: dt * rate,
+                damping_per_mass: 0.0,
+                pair_dissipation: 0.0,
+                wall_power: 0.0,
                 setup_seconds: 0.0,
                 seconds: start.elapsed().as_secs_f64(),
             });
@@ -464,9 +521,30 @@ impl<const D: usize> ViscousTerm<D> for ImplicitViscosity {
             )?;
             D
         };
+        // Backward Euler's own dissipation, sum_i |u*_i - u^k_i|^2 / (2 dt) per unit mass (in
+        // particle order: deterministic).
+        let mut damping = 0.0;
         for (x, &p) in self.x.chunks_exact(D).zip(map.particles()) {
-            u[p as usize].as_mut_slice().copy_from_slice(x);
+            let ui = &mut u[p as usize];
+            let new = SVector::<f64, D>::from_column_slice(x);
+            damping += (new - *ui).norm_squared();
+            *ui = new;
         }
+        let damping = damping / (2.0 * dt);
+        let (pair_dissipation, wall_power) = if self.energy_audit {
+            energy_at_prediction(
+                &mut self.energy,
+                map.particles(),
+                (images, self.form, theta),
+                ctx,
+                list,
+                &rows,
+                fixed,
+                u,
+            )
+        } else {
+            (0.0, 0.0)
+        };
         if let Some(p) = images {
             p.refresh(fixed, u);
         }
@@ -485,6 +563,9 @@ impl<const D: usize> ViscousTerm<D> for ImplicitViscosity {
                 .fold(0.0, f64::max),
             unknowns: nu,
             viscous_number: dt * rate,
+            damping_per_mass: damping,
+            pair_dissipation,
+            wall_power,
             setup_seconds,
             seconds: start.elapsed().as_secs_f64(),
         })

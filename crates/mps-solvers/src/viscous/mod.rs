@@ -140,6 +140,24 @@ pub struct ViscousStats {
     /// Explicit viscous number `dt max_i sum_j a_ij / rho_i` of this step (dimensionless; the
     /// explicit update is guaranteed stable when it is at most 1); 0 for [`NoViscosity`].
     pub viscous_number: f64,
+    /// Backward Euler's own dissipation per unit mass, `sum_i |u*_i - u^k_i|^2 / (2 dt)`
+    /// (W/kg summed over the unknowns; times the particle mass `rho l0^D` it is W): with the
+    /// implicit pair forces `F(u*)`, `KE(u*) - KE(u^k) = dt (W_walls - Phi_pair(u*)) -
+    /// sum_i m_i |u*_i - u^k_i|^2 / 2`, so this is the energy the implicit step removes
+    /// besides the pair dissipation (large where the velocity is rough at the particle scale,
+    /// small for a smooth flow). 0 for the explicit models.
+    pub damping_per_mass: f64,
+    /// The prediction's own pair dissipation at `u*`, `sum_{pairs} c_ij proj_ij(u*_j - u*_i) .
+    /// (u*_j - u*_i)` over the pairs with a free particle (W per m^3 of particle volume in
+    /// 3-D; times `l0^D` it is W), with the coefficients and positions the solve used; 0 unless
+    /// [`ImplicitViscosity::energy_audit`] is on.
+    pub pair_dissipation: f64,
+    /// The power the prescribed (wall, tool) particles put into the free ones through the same
+    /// pair forces, `sum_{i free, j fixed} c_ij proj_ij(u_j - u*_i) . u_j` (same units; 0 unless
+    /// [`ImplicitViscosity::energy_audit`] is on). With the damping term,
+    /// `KE(u*) - KE(u^k) = dt (wall_power - pair_dissipation) V - sum m |u* - u^k|^2 / 2`
+    /// (plus the work of gravity): the energy balance of the implicit step.
+    pub wall_power: f64,
     /// Seconds spent on assembly and preconditioner set-up / factorisation (implicit only).
     pub setup_seconds: f64,
     /// Wall-clock seconds of the whole prediction.
@@ -308,6 +326,9 @@ impl<const D: usize> ViscousTerm<D> for NoViscosity {
             relative_residual: 0.0,
             unknowns: 0,
             viscous_number: 0.0,
+            damping_per_mass: 0.0,
+            pair_dissipation: 0.0,
+            wall_power: 0.0,
             setup_seconds: 0.0,
             seconds: start.elapsed().as_secs_f64(),
         })

@@ -503,32 +503,46 @@ fn crank_nicolson_option_is_more_accurate_in_time() {
     ));
 }
 
-/// The central-force form conserves angular momentum, the MPS Laplacian does not; both conserve
-/// linear momentum.
-#[test]
-fn central_force_form_conserves_angular_momentum() {
-    use mps_kernels::{
-        regular_lattice, InverseDistance, LatticeConstants, NeighborSearch, OperatorContext,
-    };
-    use mps_solvers::linear::SolverSettings;
-    let l0 = 1e-3;
+/// A 2-D block of `nodes` particles at spacing `l0` with its neighbour list (`r_e = 2.1 l0`),
+/// lattice constants and a viscosity that grows 100-fold along x (1e-3 to 0.1 Pa s).
+fn graded_block(
+    nodes: [usize; 2],
+    l0: f64,
+) -> (
+    Vec<Vector2<f64>>,
+    mps_kernels::NeighborList,
+    mps_kernels::LatticeConstants,
+    Vec<f64>,
+) {
+    use mps_kernels::{regular_lattice, InverseDistance, LatticeConstants, NeighborSearch};
     let re = 2.1 * l0;
-    // 2-D block of 16 x 12 free particles (no walls), a swirling velocity field and a viscosity
-    // that varies by a factor 100 across it; one large implicit step.
-    let pos = regular_lattice::<2>([16, 12], l0, Vector2::zeros()).expect("lattice");
+    let pos = regular_lattice::<2>(nodes, l0, Vector2::zeros()).expect("lattice");
     let list = NeighborSearch::<2>::new(re)
         .expect("search")
         .build(&pos)
         .expect("list");
     let consts = LatticeConstants::compute::<2, _>(&InverseDistance, re, l0).expect("consts");
-    let ctx = OperatorContext::new(&pos, &list, InverseDistance, re, consts).expect("ctx");
-    let n = pos.len();
-    let rho = vec![RHO; n];
-    let fixed = vec![false; n];
-    let eta: Vec<f64> = pos
+    let eta = pos
         .iter()
         .map(|p| 1e-3 * 100f64.powf(p.x / 15e-3))
         .collect();
+    (pos, list, consts, eta)
+}
+
+/// The central-force form conserves angular momentum, the MPS Laplacian does not; both conserve
+/// linear momentum.
+#[test]
+fn central_force_form_conserves_angular_momentum() {
+    use mps_kernels::{InverseDistance, OperatorContext};
+    use mps_solvers::linear::SolverSettings;
+    let l0 = 1e-3;
+    // 2-D block of 16 x 12 free particles (no walls), a swirling velocity field and a viscosity
+    // that varies by a factor 100 across it; one large implicit step.
+    let (pos, list, consts, eta) = graded_block([16, 12], l0);
+    let ctx = OperatorContext::new(&pos, &list, InverseDistance, 2.1 * l0, consts).expect("ctx");
+    let n = pos.len();
+    let rho = vec![RHO; n];
+    let fixed = vec![false; n];
     let u0: Vec<Vector2<f64>> = pos
         .iter()
         .map(|p| {
@@ -579,4 +593,70 @@ fn central_force_form_conserves_angular_momentum() {
         drift[1]
     );
     assert!(drift[0] > 1e-4, "Laplacian angular momentum {}", drift[0]);
+}
+
+/// The energy audit of an implicit prediction closes exactly: with the pair forces at `u*`,
+/// `KE(u*) - KE(u^k) + sum m |u* - u^k|^2 / 2 = dt V (wall_power - pair_dissipation)`, for
+/// both viscous forms, with moving walls, a swirl and a viscosity that varies 100-fold.
+#[test]
+fn energy_audit_closes_the_implicit_steps_energy_balance() {
+    use mps_kernels::{InverseDistance, OperatorContext};
+    use mps_solvers::linear::SolverSettings;
+    let l0 = 1e-3;
+    let (pos, list, consts, eta) = graded_block([16, 14], l0);
+    let ctx = OperatorContext::new(&pos, &list, InverseDistance, 2.1 * l0, consts).expect("ctx");
+    let n = pos.len();
+    let rho = vec![RHO; n];
+    // The two bottom and the two top rows are walls, the bottom ones sliding along x.
+    let fixed: Vec<bool> = pos
+        .iter()
+        .map(|p| p.y < 1.5 * l0 || p.y > 11.5 * l0)
+        .collect();
+    let u0: Vec<Vector2<f64>> = pos
+        .iter()
+        .zip(&fixed)
+        .map(|(p, &f)| {
+            let (x, y) = (p.x / l0, p.y / l0);
+            if f {
+                Vector2::new(if y < 2.0 { 2e-3 } else { 0.0 }, 0.0)
+            } else {
+                Vector2::new((0.7 * y).sin(), (0.5 * x).cos() * y.sin()) * 1e-3
+            }
+        })
+        .collect();
+    let (dt, volume) = (0.05, l0 * l0);
+    let mass = RHO * volume;
+    for form in [ViscousForm::Laplacian, ViscousForm::CentralForce] {
+        let mut im = ImplicitViscosity::new(eta.clone())
+            .with_form(form)
+            .with_solver(SolverKind::Direct)
+            .with_settings(SolverSettings::with_relative_tolerance(1e-12));
+        im.energy_audit = true;
+        let mut u = u0.clone();
+        let s = im
+            .predict(&ctx, &rho, &fixed, Vector2::zeros(), dt, &mut u)
+            .expect("implicit");
+        let (mut d_ke, mut damping) = (0.0, 0.0);
+        for ((a, b), &f) in u0.iter().zip(&u).zip(&fixed) {
+            if !f {
+                d_ke += 0.5 * mass * (b.norm_squared() - a.norm_squared());
+                damping += 0.5 * mass * (b - a).norm_squared();
+            }
+        }
+        assert!(
+            (s.damping_per_mass * mass * dt - damping).abs() <= 1e-12 * damping,
+            "{form:?}: damping {} against {damping}",
+            s.damping_per_mass * mass * dt
+        );
+        let work = dt * volume * (s.wall_power - s.pair_dissipation);
+        let scale = dt * volume * s.pair_dissipation;
+        assert!(
+            s.pair_dissipation > 0.0 && s.wall_power > 0.0,
+            "{form:?}: {s:?}"
+        );
+        assert!(
+            (d_ke + damping - work).abs() <= 1e-8 * scale,
+            "{form:?}: KE change {d_ke:e} + damping {damping:e} against the pair work {work:e}"
+        );
+    }
 }
