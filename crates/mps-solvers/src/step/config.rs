@@ -1,0 +1,145 @@
+//! The step's parameters: [`StepConfig`], the time-step control and the divergence scheme.
+
+use super::*;
+
+/// How the time step is chosen.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TimeStepControl {
+    /// Constant `dt` (s).
+    Fixed(f64),
+    /// From the advection (CFL) limit: `dt = courant * l0 / max(u_max, |g| dt_max)`, clamped to
+    /// `[dt_min, dt_max]` (s). Put an explicit-viscosity diffusion limit into `dt_max`.
+    Adaptive {
+        /// Courant number (typically 0.1 - 0.2).
+        courant: f64,
+        /// Smallest step (s).
+        dt_min: f64,
+        /// Largest step (s).
+        dt_max: f64,
+    },
+}
+
+/// The stencil of the velocity divergence `<div u*>` of the pressure source (when the source
+/// needs it).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum DivergenceScheme {
+    /// The standard MPS divergence `(d/n0) sum_j (u_j - u_i) . r_ij w_ij / |r_ij|^2`
+    /// (Koshizuka & Oka 1996). The default.
+    #[default]
+    Standard,
+    /// The corrected divergence `sum_j (u_j - u_i) . C_i g_ij` ([`CorrectedGradient`], Khayyer
+    /// & Gotoh 2011): exact for linear velocity fields on any particle distribution, so a
+    /// divergence-free flow over a strained particle arrangement has no spurious source (the
+    /// standard form gives `tr(A M)` with `M` the anisotropic moment of the arrangement).
+    Corrected,
+}
+
+/// Parameters of the semi-implicit step (SI units).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepConfig<const D: usize> {
+    /// Initial particle spacing `l0` (m).
+    pub l0: f64,
+    /// Fluid density `rho` (kg/m^3).
+    pub rho: f64,
+    /// Gravity `g` (m/s^2).
+    pub gravity: SVector<f64, D>,
+    /// Effective radius of the number density (PPE source, surface detection) (m).
+    pub r_e_density: f64,
+    /// Effective radius of the pressure gradient (m).
+    pub r_e_gradient: f64,
+    /// Effective radius of the Laplacian (PPE matrix and viscous term) (m).
+    pub r_e_laplacian: f64,
+    /// Verlet skin added to the largest radius of the neighbour search (m).
+    pub skin: f64,
+    /// Free-surface detection.
+    pub surface: SurfaceDetection,
+    /// Pressure-solve settings (compressibility, clamping).
+    pub pressure: PressureSettings,
+    /// Time-step control.
+    pub time_step: TimeStepControl,
+    /// Particle regularisation (none, collisions, shifting). Default none.
+    pub regularisation: ParticleRegularisation,
+    /// Periodic box (the Taylor–Green vortex): neighbours and displacements by the minimum
+    /// image, positions wrapped at the end of every step. Default `None`.
+    pub periodic: Option<PeriodicBox<D>>,
+    /// Stencil of the velocity divergence of the pressure source. Default standard.
+    pub divergence: DivergenceScheme,
+    /// A fluid particle faster than `runaway_courant * l0 / dt` stops the run. Default 2.
+    pub runaway_courant: f64,
+    /// With a fixed `dt`: refuse a step whose Courant number `u_max dt / l0` exceeds this
+    /// ([`StepError::StabilityLimit`]). Default `None` (not checked).
+    pub max_courant: Option<f64>,
+}
+
+impl<const D: usize> StepConfig<D> {
+    /// A configuration with the MPS-Basic choices: radii 3.1 / 2.1 / 3.1 `l0` (density / gradient /
+    /// Laplacian), skin 0.3 `l0`, `beta = 0.97`, no compressibility, negative pressure clamped,
+    /// no regularisation, not periodic.
+    pub fn new(l0: f64, rho: f64, gravity: SVector<f64, D>, time_step: TimeStepControl) -> Self {
+        Self {
+            l0,
+            rho,
+            gravity,
+            r_e_density: 3.1 * l0,
+            r_e_gradient: 2.1 * l0,
+            r_e_laplacian: 3.1 * l0,
+            skin: 0.3 * l0,
+            surface: SurfaceDetection::default(),
+            pressure: PressureSettings::default(),
+            time_step,
+            regularisation: ParticleRegularisation::None,
+            periodic: None,
+            divergence: DivergenceScheme::Standard,
+            runaway_courant: 2.0,
+            max_courant: None,
+        }
+    }
+
+    /// Checks every parameter.
+    pub fn validate(&self) -> Result<(), StepError> {
+        check_positive("l0", self.l0)?;
+        check_positive("rho", self.rho)?;
+        check_positive("r_e_density", self.r_e_density)?;
+        check_positive("r_e_gradient", self.r_e_gradient)?;
+        check_positive("r_e_laplacian", self.r_e_laplacian)?;
+        check_positive("runaway_courant", self.runaway_courant)?;
+        if !(self.skin.is_finite() && self.skin >= 0.0) {
+            return Err(StepError::InvalidParameter {
+                name: "skin",
+                value: format!("{}", self.skin),
+                hint: "Verlet skin must be finite and >= 0 (m)",
+            });
+        }
+        if !self.gravity.iter().all(|g| g.is_finite()) {
+            return Err(StepError::InvalidParameter {
+                name: "gravity",
+                value: format!("{:?}", self.gravity.as_slice()),
+                hint: "gravity must be finite",
+            });
+        }
+        match self.time_step {
+            TimeStepControl::Fixed(dt) => check_positive("dt", dt)?,
+            TimeStepControl::Adaptive {
+                courant,
+                dt_min,
+                dt_max,
+            } => {
+                check_positive("courant", courant)?;
+                check_positive("dt_min", dt_min)?;
+                check_positive("dt_max", dt_max)?;
+                if dt_min > dt_max {
+                    return Err(StepError::InvalidParameter {
+                        name: "dt_min",
+                        value: format!("{dt_min}"),
+                        hint: "dt_min must not exceed dt_max",
+                    });
+                }
+            }
+        }
+        Regularisation::<D>::validate(&self.regularisation)?;
+        if let Some(c) = self.max_courant {
+            check_positive("max_courant", c)?;
+        }
+        self.surface.validate()
+    }
+}
