@@ -46,6 +46,7 @@ pub mod neighbor;
 pub mod periodic;
 pub mod permutation;
 pub mod pieces;
+mod select;
 pub mod stencil;
 pub mod vector_ops;
 pub mod verlet;

@@ -16,6 +16,7 @@ use crate::error::{check_len, check_radius, KernelError, Result};
 use crate::periodic::PeriodicBox;
 use crate::permutation::Permutation;
 use crate::pieces::{for_each_piece, resize_with_headroom};
+use crate::select::select_within;
 use nalgebra::SVector;
 use rayon::prelude::*;
 
@@ -351,29 +352,16 @@ impl<const D: usize> CellGrid<D> {
                 self.cell_start[cell] as usize,
                 self.cell_start[cell + 1] as usize,
             );
-            let need = buf.len + (end - start);
-            if buf.indices.len() < need {
-                buf.indices.resize(need.next_power_of_two(), 0);
-                buf.distances.resize(need.next_power_of_two(), 0.0);
-            }
-            for (&j, q) in self.sorted[start..end]
-                .iter()
-                .zip(&self.sorted_pos[start..end])
-            {
-                let r2 = crate::periodic::minimum_image(&(q - p), &lengths).norm_squared();
-                if r2 <= r2max && j != i {
-                    buf.indices[buf.len] = j;
-                    buf.distances[buf.len] = r2;
-                    buf.len += 1;
-                }
-            }
+            let pos = &self.sorted_pos[start..end];
+            buf.append_within(&self.sorted[start..end], r2max, i, |q, _| {
+                crate::periodic::minimum_image(&(pos[q] - p), &lengths)
+            });
         }
     }
 
     /// Writes every particle `j != i` with `|x_j - p|^2 <= r2max` and its squared distance at
-    /// `buf.len` onwards, in cell order, and advances `buf.len`. Branch-free inner loop: every
-    /// candidate is written, and the write position advances only for a hit; the buffers are
-    /// kept at least `len + candidates` long (grown, never shrunk, so nothing is cleared per row).
+    /// `buf.len` onwards, in cell order, and advances `buf.len` (the selection is the shared
+    /// branch-free kernel of the `select` module).
     #[inline]
     fn append_row(&self, i: u32, p: &SVector<f64, D>, r2max: f64, buf: &mut ChunkBuf) {
         let c = self.coords(p);
@@ -397,27 +385,8 @@ impl<const D: usize> CellGrid<D> {
             let start = self.cell_start[self.linear(&cc)] as usize;
             cc[0] = hi0;
             let end = self.cell_start[self.linear(&cc) + 1] as usize;
-            let need = buf.len + (end - start);
-            if buf.indices.len() < need {
-                buf.indices.resize(need.next_power_of_two(), 0);
-                buf.distances.resize(need.next_power_of_two(), 0.0);
-            }
-            let (idx, dist) = (&mut buf.indices[buf.len..], &mut buf.distances[buf.len..]);
-            let mut kept = 0;
-            for (&j, q) in self.sorted[start..end]
-                .iter()
-                .zip(&self.sorted_pos[start..end])
-            {
-                let mut r2 = 0.0;
-                for k in 0..D {
-                    let d = q[k] - p[k];
-                    r2 += d * d;
-                }
-                idx[kept] = j;
-                dist[kept] = r2;
-                kept += ((r2 <= r2max) & (j != i)) as usize;
-            }
-            buf.len += kept;
+            let pos = &self.sorted_pos[start..end];
+            buf.append_within(&self.sorted[start..end], r2max, i, |q, _| pos[q] - p);
         }
     }
 }
@@ -430,6 +399,34 @@ struct ChunkBuf {
     len: usize,
     indices: Vec<u32>,
     distances: Vec<f64>,
+}
+
+impl ChunkBuf {
+    /// Appends the candidates `cand` other than `i` within `sqrt(r2max)` of the row's particle
+    /// (`disp(q, j)`: the displacement of candidate `q`) with their squared distances, growing
+    /// the buffers to hold every candidate first (grown, never shrunk).
+    #[inline]
+    fn append_within<const D: usize>(
+        &mut self,
+        cand: &[u32],
+        r2max: f64,
+        i: u32,
+        disp: impl Fn(usize, u32) -> SVector<f64, D>,
+    ) {
+        let need = self.len + cand.len();
+        if self.indices.len() < need {
+            self.indices.resize(need.next_power_of_two(), 0);
+            self.distances.resize(need.next_power_of_two(), 0.0);
+        }
+        self.len += select_within(
+            cand,
+            disp,
+            r2max,
+            i,
+            &mut self.indices[self.len..],
+            &mut self.distances[self.len..],
+        );
+    }
 }
 
 /// A reusable cell-linked-list neighbour search in `D` dimensions.

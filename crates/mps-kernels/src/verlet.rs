@@ -15,6 +15,7 @@ use crate::error::{check_radius, KernelError, Result};
 use crate::neighbor::{NeighborList, NeighborSearch};
 use crate::periodic::PeriodicBox;
 use crate::pieces::{for_each_piece, resize_with_headroom};
+use crate::select::select_within;
 use nalgebra::SVector;
 use rayon::prelude::*;
 
@@ -229,17 +230,20 @@ pub(crate) fn filter_with<const D: usize>(
             for i in rows {
                 let xi = positions[i];
                 let before = k;
-                // Branch-free: every candidate is written, the cursor advances on a hit.
-                for &j in list.neighbors(i) {
-                    let mut d = positions[j as usize] - xi;
-                    if let Some(l) = &periods {
-                        d = crate::periodic::minimum_image(&d, l);
-                    }
-                    let d2 = d.norm_squared();
-                    idx[k] = j;
-                    dist[k] = d2;
-                    k += (d2 <= r2) as usize;
-                }
+                k += select_within(
+                    list.neighbors(i),
+                    |_, j| {
+                        let d = positions[j as usize] - xi;
+                        match &periods {
+                            Some(l) => crate::periodic::minimum_image(&d, l),
+                            None => d,
+                        }
+                    },
+                    r2,
+                    u32::MAX,
+                    &mut idx[k..],
+                    &mut dist[k..],
+                );
                 counts.push(k - before);
             }
             for d in &mut dist[..k] {
