@@ -87,6 +87,8 @@ impl Stages {
 
 fn run(scene: &mps_fsw::fsw_case::ValidatedScene, warm: usize, steps: usize) -> (Stages, Vec<f64>) {
     let mut sim = volume_simulation(scene).unwrap_or_else(|e| panic!("scene: {e}"));
+    // As in a run between its outputs: no energy audit.
+    sim.set_energy_audit(false);
     for _ in 0..warm {
         sim.step().unwrap_or_else(|e| panic!("step: {e}"));
     }
@@ -205,6 +207,7 @@ fn size_point(path: &str, spacing_mm: f64) -> SizePoint {
     let scene = read_scene(path, Some(spacing_mm));
     let before = rss_bytes();
     let mut sim = volume_simulation(&scene).unwrap_or_else(|e| panic!("scene: {e}"));
+    sim.set_energy_audit(false);
     for _ in 0..2 {
         sim.step().unwrap_or_else(|e| panic!("step: {e}"));
     }

@@ -147,6 +147,9 @@ impl<'a, const D: usize> Driver<'a, D> {
             self.current = s;
             self.sim.save_state(before);
             let t0 = self.sim.time();
+            let recorded = s % scene.output_every as u64 == 0 || s == total;
+            // The energy audit only where its figures reach the series.
+            self.sim.set_energy_audit(recorded);
             let r = self.sim.step()?;
             if let Some(bad) = self.sim.find_non_finite() {
                 return Err(SimError::BlowUp {
@@ -174,7 +177,7 @@ impl<'a, const D: usize> Driver<'a, D> {
             if s % scene.probe_every as u64 == 0 || s == total {
                 self.observers.sample(&self.sim)?;
             }
-            if s % scene.output_every as u64 == 0 || s == total {
+            if recorded {
                 let sim = &self.sim;
                 let mean_under = sim
                     .mean_temperature_near_tool(shoulder, depth)
