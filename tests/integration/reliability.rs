@@ -109,8 +109,12 @@ fn reference(scene: &ValidatedScene, dir: &Path) -> RunSummary {
     run_scene(scene, dir, &mut |_| {}).unwrap()
 }
 
-/// Runs `scene` in `dir`, stops it after step `stop_at`, then resumes it to the end.
+/// Runs `scene` in `dir`, asks it to stop after step `stop_at` (it stops at the next multiple
+/// of `physics.preconditioner_steps`, where a period of shared solver set-ups closes), then
+/// resumes it to the end.
 fn stop_and_resume(scene: &ValidatedScene, dir: &Path, stop_at: u64) {
+    let period = scene.physics.preconditioner_steps as u64;
+    let stopped = stop_at.div_ceil(period) * period;
     let stop = Arc::new(AtomicBool::new(false));
     let options = RunOptions {
         stop: Some(Arc::clone(&stop)),
@@ -124,7 +128,7 @@ fn stop_and_resume(scene: &ValidatedScene, dir: &Path, stop_at: u64) {
     })
     .unwrap();
     assert_eq!(s.status, RunStatus::Interrupted);
-    assert_eq!(s.steps, stop_at);
+    assert_eq!(s.steps, stopped);
     let text = std::fs::read_to_string(dir.join("summary.txt")).unwrap();
     assert!(
         text.starts_with("status                interrupted"),
@@ -134,12 +138,12 @@ fn stop_and_resume(scene: &ValidatedScene, dir: &Path, stop_at: u64) {
     let mut first = None;
     let s = resume_run(dir, &RunOptions::default(), &mut |p| {
         first.get_or_insert(p.step);
-        assert_eq!(p.resumed_from, stop_at);
+        assert_eq!(p.resumed_from, stopped);
     })
     .unwrap();
     assert_eq!(
         first,
-        Some(stop_at + 1),
+        Some(stopped + 1),
         "the resumed run starts after the checkpoint"
     );
     assert_eq!(s.status, RunStatus::Finished);

@@ -52,6 +52,9 @@ use mps_solvers::{
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
+/// Largest `physics.preconditioner_steps`.
+const MAX_PRECONDITIONER_STEPS: usize = 100;
+
 /// Errors of reading a scene file.
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
@@ -280,6 +283,9 @@ pub struct PhysicsConfig {
     pub pressure_solver: Option<SolverKind>,
     /// Pressure relative tolerance (default 1e-4).
     pub pressure_tolerance: Option<f64>,
+    /// Steps sharing one unknown numbering and IC(0) factorisation in the viscous and pressure
+    /// solves (default 3; 1 sets up every step).
+    pub preconditioner_steps: Option<usize>,
     /// Gravity, m/s^2 along -z (default 9.81; ignored in the plan view).
     pub gravity_m_s2: Option<f64>,
     /// Particle regularisation: `"none"`, `"collision"` or `"shifting"` (default: the
@@ -445,6 +451,17 @@ impl PhysicsConfig {
                 self.pressure_tolerance,
                 d.pressure_tolerance,
             )?,
+            preconditioner_steps: match self.preconditioner_steps {
+                None => d.preconditioner_steps,
+                Some(k) if (1..=MAX_PRECONDITIONER_STEPS).contains(&k) => k,
+                Some(k) => {
+                    return Err(FswError::key(
+                        "physics.preconditioner_steps",
+                        k as f64,
+                        "between 1 (a new IC(0) factorisation every step) and 100",
+                    ))
+                }
+            },
             gravity: ranged(
                 "physics.gravity_m_s2",
                 self.gravity_m_s2,

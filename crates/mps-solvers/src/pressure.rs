@@ -25,6 +25,7 @@
 
 use crate::error::{check_len, StepError};
 use crate::linear::partition::ROWS_PER_SLAB;
+use crate::linear::SetupReuse;
 use crate::linear::{
     assemble_stencil, CsrMatrix, KnownValues, LinearSolver, SlabPartition, StencilRows, UnknownMap,
 };
@@ -213,6 +214,9 @@ pub struct PressureStats {
     pub assemble_seconds: f64,
     /// Seconds spent in the linear solver.
     pub solve_seconds: f64,
+    /// Whether the solve kept the unknown numbering and preconditioner of an earlier step
+    /// ([`StepConfig::preconditioner_steps`](crate::StepConfig::preconditioner_steps)).
+    pub preconditioner_reused: bool,
 }
 
 /// Assembles and solves the PPE; keeps its buffers between steps.
@@ -230,6 +234,7 @@ pub struct PressureSystem {
     current: NeighborList,
     partition: SlabPartition,
     map: UnknownMap,
+    reuse: SetupReuse,
 }
 
 /// The PPE stencil (times -1): `d_i = alpha_c rho / dt^2`, `c_ij = (2d/(lambda n0)) w_ij`
@@ -257,6 +262,14 @@ impl<const D: usize, W: WeightFunction> StencilRows for PressureRows<'_, D, W> {
 }
 
 impl PressureSystem {
+    /// Allows (`true`) or forbids the next solve (only) to keep the unknown numbering and
+    /// preconditioner of the last one when its unknowns are the same (a particle joining or leaving the free surface
+    /// forces a new set-up); see
+    /// [`StepConfig::preconditioner_steps`](crate::StepConfig::preconditioner_steps).
+    pub fn allow_preconditioner_reuse(&mut self, allow: bool) {
+        self.reuse.allow(allow);
+    }
+
     /// A system with the given settings.
     pub fn new(settings: PressureSettings) -> Self {
         Self {
@@ -365,10 +378,13 @@ impl PressureSystem {
             }
         }
         let candidate = &self.candidate;
-        let width = r_e * (1.0 + 1e-9);
-        let partition = &mut self.partition;
-        partition.rebuild(ctx.positions(), |i| candidate[i], width, ROWS_PER_SLAB);
-        self.map.repartition(partition, |i| candidate[i])?;
+        let reuse = self.reuse.take(&self.map, n, |i| candidate[i]);
+        if !reuse {
+            let width = r_e * (1.0 + 1e-9);
+            let partition = &mut self.partition;
+            partition.rebuild(ctx.positions(), |i| candidate[i], width, ROWS_PER_SLAB);
+            self.map.repartition(partition, |i| candidate[i])?;
+        }
         let map = &self.map;
         let rows = PressureRows {
             ctx,
@@ -401,7 +417,14 @@ impl PressureSystem {
 
         let t1 = Instant::now();
         let stats = if map.n_unknowns() > 0 {
-            solver.solve(matrix, &self.rhs, &mut self.x)?
+            if reuse {
+                solver.solve_prepared(matrix, &self.rhs, &mut self.x)?
+            } else {
+                self.reuse.forget();
+                let stats = solver.solve(matrix, &self.rhs, &mut self.x)?;
+                self.reuse.done();
+                stats
+            }
         } else {
             crate::linear::SolveStats {
                 iterations: 0,
@@ -423,6 +446,7 @@ impl PressureSystem {
             relative_residual: stats.relative_residual,
             assemble_seconds,
             solve_seconds,
+            preconditioner_reused: reuse && map.n_unknowns() > 0,
         })
     }
 }

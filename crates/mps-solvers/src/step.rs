@@ -399,6 +399,11 @@ where
 
         // 1. prescribed velocities.
         let moving = !self.walls.is_static();
+        // New solver set-ups at every multiple of preconditioner_steps; in between the set-ups
+        // of the step before, where the unknowns are the same.
+        let share = self.step % cfg.preconditioner_steps as u64 != 0;
+        self.viscous.allow_preconditioner_reuse(share);
+        self.pressure.allow_preconditioner_reuse(share);
         set_wall_velocities(&self.walls, self.time, p);
 
         // 2. viscous + body-force prediction at r^k.

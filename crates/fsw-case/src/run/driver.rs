@@ -142,6 +142,7 @@ impl<'a, const D: usize> Driver<'a, D> {
         let omega = self.sim.motion().omega();
         let start = Instant::now();
         let mut last_checkpoint = Instant::now();
+        let mut last_checkpoint_step = self.sim.steps();
         let session_wall = self.tally.wall_seconds;
         for s in self.sim.steps() + 1..=total {
             self.current = s;
@@ -256,14 +257,19 @@ impl<'a, const D: usize> Driver<'a, D> {
                 .is_some_and(|f| f.load(Ordering::SeqCst));
             let due = match self.options.checkpoint_every {
                 Some(0) => false,
-                Some(n) => s % n == 0,
+                Some(n) => s >= last_checkpoint_step + n,
                 None => last_checkpoint.elapsed().as_secs_f64() >= DEFAULT_CHECKPOINT_SECONDS,
             };
-            if s < total && (stop || due) {
+            // Checkpoints (and stops) only after a step that closes a period of shared solver
+            // set-ups: a resumed run sets its solvers up afresh at its first step, as this run
+            // does at the next, and the two stay bitwise the same.
+            let closes = s % scene.physics.preconditioner_steps as u64 == 0;
+            if s < total && closes && (stop || due) {
                 self.checkpoint()?;
                 last_checkpoint = Instant::now();
+                last_checkpoint_step = s;
             }
-            if stop && s < total {
+            if stop && s < total && closes {
                 return Ok(RunStatus::Interrupted);
             }
         }

@@ -184,9 +184,13 @@ pub enum RunStatus {
 #[derive(Debug, Clone, Default)]
 pub struct RunOptions {
     /// Write a checkpoint every this many steps (`Some(0)`: only when interrupted or before a
-    /// failure); `None`: every [`DEFAULT_CHECKPOINT_SECONDS`] of wall time.
+    /// failure); `None`: every [`DEFAULT_CHECKPOINT_SECONDS`] of wall time. A checkpoint falls
+    /// on the first step at or after that which is a multiple of the scene's
+    /// `physics.preconditioner_steps` (default 3), so that the resumed run is bitwise the
+    /// uninterrupted one.
     pub checkpoint_every: Option<u64>,
-    /// Checked after every step: once set, the run finishes the step, writes its outputs, a
+    /// Checked after every step: once set, the run goes on to the next multiple of
+    /// `physics.preconditioner_steps` (at most 2 more steps by default), writes its outputs, a
     /// checkpoint, the pictures of the last state and an "interrupted" summary, and returns
     /// with [`RunStatus::Interrupted`].
     pub stop: Option<Arc<AtomicBool>>,

@@ -271,6 +271,7 @@ impl<const D: usize> FswSimulation<D> {
         cfg.skin = physics.neighbor_skin_over_l0 * l0;
         cfg.pressure.compressibility = physics.compressibility;
         cfg.pressure.clamp_negative = false;
+        cfg.preconditioner_steps = physics.preconditioner_steps;
         cfg.regularisation = physics.regularisation;
         cfg.surface = physics.surface;
         let eta0 = materials.viscosity.eta(0.0, physics.ambient);

@@ -92,6 +92,14 @@ pub struct FswPhysics {
     /// Relative tolerance of the pressure solve. Default 1e-4 (see
     /// [`viscous_tolerance`](Self::viscous_tolerance)).
     pub pressure_tolerance: f64,
+    /// Steps that share one unknown numbering and IC(0) factorisation in the viscous and the
+    /// pressure solve ([`mps_solvers::StepConfig::preconditioner_steps`]: new set-ups at every
+    /// multiple of it, earlier where the PPE's unknowns change). Default 3: on Model 1 it saves
+    /// two viscous set-ups in three for about 0.1 more viscous iterations per step, with every
+    /// solve still meeting its own tolerance (docs/performance_fsw.md). 1 sets up every step.
+    /// A run checkpoints, and stops when asked to, only after a multiple of it (so that a resumed
+    /// run is bitwise the uninterrupted one).
+    pub preconditioner_steps: usize,
     /// Gravity (m/s^2) along `-z` in 3-D (ignored in 2-D). Default 9.81.
     pub gravity: f64,
     /// Particle regularisation of the workpiece after every step (none, collisions, Fickian
@@ -126,6 +134,7 @@ impl Default for FswPhysics {
             pressure_source: FswPressureSource::default(),
             pressure_solver: SolverKind::PcgIc0,
             pressure_tolerance: 1e-4,
+            preconditioner_steps: 3,
             gravity: 9.81,
             regularisation: default_regularisation(),
             surface: SurfaceDetection::default(),

@@ -128,6 +128,11 @@ impl UnknownMap {
         &self.to_unknown
     }
 
+    /// Whether the unknowns are exactly the particles `active` of `n` (in whatever order).
+    pub fn numbers_exactly(&self, n: usize, active: impl Fn(usize) -> bool) -> bool {
+        self.to_unknown.len() == n && (0..n).all(|i| (self.to_unknown[i] != NONE) == active(i))
+    }
+
     /// Every particle is an unknown.
     pub fn all(n_particles: usize) -> Result<Self, SolverError> {
         Self::from_fn(n_particles, |_| true)

@@ -69,6 +69,11 @@ pub struct StepConfig<const D: usize> {
     /// With a fixed `dt`: refuse a step whose Courant number `u_max dt / l0` exceeds this
     /// ([`StepError::StabilityLimit`]). Default `None` (not checked).
     pub max_courant: Option<f64>,
+    /// Steps that share one unknown numbering and preconditioner set-up of the implicit solves
+    /// (viscous and pressure; the `linear::reuse` module): a new set-up at every step whose
+    /// number is a multiple of it, and earlier where a solve's unknowns change. Default 1: a
+    /// fresh set-up every step. A checkpoint written after such a multiple resumes bitwise.
+    pub preconditioner_steps: usize,
 }
 
 impl<const D: usize> StepConfig<D> {
@@ -92,6 +97,7 @@ impl<const D: usize> StepConfig<D> {
             divergence: DivergenceScheme::Standard,
             runaway_courant: 2.0,
             max_courant: None,
+            preconditioner_steps: 1,
         }
     }
 
@@ -103,6 +109,13 @@ impl<const D: usize> StepConfig<D> {
         check_positive("r_e_gradient", self.r_e_gradient)?;
         check_positive("r_e_laplacian", self.r_e_laplacian)?;
         check_positive("runaway_courant", self.runaway_courant)?;
+        if self.preconditioner_steps == 0 {
+            return Err(StepError::InvalidParameter {
+                name: "preconditioner_steps",
+                value: "0".into(),
+                hint: "at least 1 (a new preconditioner set-up every step)",
+            });
+        }
         if !(self.skin.is_finite() && self.skin >= 0.0) {
             return Err(StepError::InvalidParameter {
                 name: "skin",

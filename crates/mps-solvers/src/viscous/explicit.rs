@@ -119,6 +119,7 @@ impl<const D: usize> ViscousTerm<D> for ExplicitViscosity {
             pair_dissipation: 0.0,
             wall_power: 0.0,
             setup_seconds: 0.0,
+            preconditioner_reused: false,
             seconds: start.elapsed().as_secs_f64(),
         })
     }

@@ -1,6 +1,7 @@
 //! Implicit (theta-scheme) viscosity in its two pair forms, the Laplacian and the central force.
 
 use super::*;
+use crate::linear::SetupReuse;
 use mps_kernels::pieces::resize_with_headroom;
 
 /// Default relative tolerance of the implicit viscous solve. The right-hand side is
@@ -125,6 +126,9 @@ pub struct ImplicitViscosity {
     /// ([`ViscousStats::pair_dissipation`], [`ViscousStats::wall_power`]): one more pass over
     /// the pairs. Off by default.
     pub energy_audit: bool,
+    /// Whether the next prediction may keep the unknown numbering and factorisation of the
+    /// last ([`ViscousTerm::allow_preconditioner_reuse`]).
+    reuse: SetupReuse,
     kind: SolverKind,
     theta: f64,
     settings: SolverSettings,
@@ -169,6 +173,7 @@ impl ImplicitViscosity {
             warm_start: ViscousWarmStart::default(),
             form: ViscousForm::default(),
             energy_audit: false,
+            reuse: SetupReuse::default(),
             kind: SolverKind::default(),
             theta: 1.0,
             settings,
@@ -342,6 +347,13 @@ fn energy_at_prediction<const D: usize, W: WeightFunction>(
 }
 
 impl<const D: usize> ViscousTerm<D> for ImplicitViscosity {
+    /// With `allow`, the next prediction keeps the unknown numbering and the IC(0) factor of
+    /// the last one when its unknowns are the same (a stale preconditioner only slows the iteration; the
+    /// solve still meets its tolerance on its own matrix).
+    fn allow_preconditioner_reuse(&mut self, allow: bool) {
+        self.reuse.allow(allow);
+    }
+
     fn predict<W: WeightFunction>(
         &mut self,
         ctx: &OperatorContext<'_, D, W>,
@@ -374,10 +386,15 @@ impl<const D: usize> ViscousTerm<D> for ImplicitViscosity {
             filter_within(ctx.list(), ctx.positions(), ctx.r_e(), &mut self.current);
             &self.current
         };
-        let width = ctx.r_e() * (1.0 + 1e-9);
-        self.partition
-            .rebuild(ctx.positions(), active, width, ROWS_PER_SLAB);
-        self.map.repartition(&self.partition, active)?;
+        // A fresh numbering (slabs at the current positions) with each preconditioner set-up;
+        // between set-ups the numbering of the last one, which its factor was made for.
+        let reuse = self.reuse.take(&self.map, n, active);
+        if !reuse {
+            let width = ctx.r_e() * (1.0 + 1e-9);
+            self.partition
+                .rebuild(ctx.positions(), active, width, ROWS_PER_SLAB);
+            self.map.repartition(&self.partition, active)?;
+        }
         let map = &self.map;
         let nu = map.n_unknowns();
         // Couplings to a free image go to its source's unknown.
@@ -460,6 +477,7 @@ impl<const D: usize> ViscousTerm<D> for ImplicitViscosity {
                 pair_dissipation: 0.0,
                 wall_power: 0.0,
                 setup_seconds: 0.0,
+                preconditioner_reused: false,
                 seconds: start.elapsed().as_secs_f64(),
             });
         }
@@ -484,7 +502,11 @@ impl<const D: usize> ViscousTerm<D> for ImplicitViscosity {
                 self.rhs[k * D + c] += bc;
             }
         }
-        self.solver.prepare(&self.matrix)?;
+        if !reuse {
+            self.reuse.forget();
+            self.solver.prepare(&self.matrix)?;
+            self.reuse.done();
+        }
         let setup_seconds = start.elapsed().as_secs_f64();
         // Initial guess, interleaved.
         let previous = self.warm_start == ViscousWarmStart::PreviousPrediction
@@ -567,6 +589,7 @@ impl<const D: usize> ViscousTerm<D> for ImplicitViscosity {
             pair_dissipation,
             wall_power,
             setup_seconds,
+            preconditioner_reused: reuse,
             seconds: start.elapsed().as_secs_f64(),
         })
     }

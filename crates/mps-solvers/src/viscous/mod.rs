@@ -160,6 +160,10 @@ pub struct ViscousStats {
     pub wall_power: f64,
     /// Seconds spent on assembly and preconditioner set-up / factorisation (implicit only).
     pub setup_seconds: f64,
+    /// Whether the solve kept the unknown numbering and preconditioner of an earlier step
+    /// ([`StepConfig::preconditioner_steps`](crate::StepConfig::preconditioner_steps);
+    /// implicit only).
+    pub preconditioner_reused: bool,
     /// Wall-clock seconds of the whole prediction.
     pub seconds: f64,
 }
@@ -179,6 +183,14 @@ pub trait ViscousTerm<const D: usize> {
         dt: f64,
         u: &mut [nalgebra::SVector<f64, D>],
     ) -> Result<ViscousStats, StepError>;
+
+    /// Allows (`true`) or forbids the next prediction (only) to keep the solver set-up of the
+    /// last one
+    /// ([`StepConfig::preconditioner_steps`](crate::StepConfig::preconditioner_steps); implicit
+    /// terms only, nothing by default).
+    fn allow_preconditioner_reuse(&mut self, allow: bool) {
+        let _ = allow;
+    }
 }
 
 fn check_scalar(what: &'static str, v: f64, allow_zero: bool) -> Result<(), StepError> {
@@ -330,6 +342,7 @@ impl<const D: usize> ViscousTerm<D> for NoViscosity {
             pair_dissipation: 0.0,
             wall_power: 0.0,
             setup_seconds: 0.0,
+            preconditioner_reused: false,
             seconds: start.elapsed().as_secs_f64(),
         })
     }

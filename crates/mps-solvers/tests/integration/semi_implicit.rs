@@ -469,3 +469,96 @@ fn rotating_walls_keep_their_radius_with_an_exact_advance() {
         "drift {drift} vs {expected}"
     );
 }
+
+/// Preconditioner set-ups shared by consecutive steps (`preconditioner_steps = 3`): the
+/// viscous and pressure solves of a water tank with implicit viscosity keep the numbering and the
+/// IC(0) factor of steps 0, 3, 6, ... (reported in the step report; the PPE only while its free
+/// surface is unchanged), a solver used on its own sets up every time, and the state after 9
+/// steps matches fresh set-ups every step to the solvers' tolerance.
+#[test]
+fn preconditioners_shared_between_steps_keep_the_solution() {
+    let l0 = 0.025;
+    let run = |steps_per_setup: usize| {
+        let mut p = Particles::<2>::tank(l0, [16, 14], [16, 10], 2, 2).unwrap();
+        let mut cfg = config(l0, 1e-3);
+        cfg.preconditioner_steps = steps_per_setup;
+        let viscous = ImplicitViscosity::uniform(p.len(), 1.0)
+            .with_settings(SolverSettings::with_relative_tolerance(1e-10));
+        let mut step = SemiImplicitStep::new(
+            cfg,
+            InverseDistance,
+            viscous,
+            NumberDensitySource { relaxation: 0.2 },
+            MinimumValue(StandardGradient),
+            Pcg::ic0(SolverSettings::with_relative_tolerance(1e-10)),
+            StaticWalls,
+        )
+        .unwrap();
+        let mut reused = Vec::new();
+        for _ in 0..9 {
+            let r = step.step(&mut p).unwrap();
+            reused.push((
+                r.viscous.preconditioner_reused,
+                r.pressure.preconditioner_reused,
+            ));
+        }
+        (p, reused)
+    };
+    let (fresh, never) = run(1);
+    assert!(never.iter().all(|&(v, p)| !v && !p), "{never:?}");
+    let (shared, reused) = run(3);
+    let viscous: Vec<bool> = reused.iter().map(|r| r.0).collect();
+    assert_eq!(
+        viscous,
+        [false, true, true, false, true, true, false, true, true]
+    );
+    let ppe = reused.iter().filter(|r| r.1).count();
+    assert!(
+        ppe >= 3,
+        "PPE set-ups reused in {ppe} of 9 steps: {reused:?}"
+    );
+    assert!(reused.iter().step_by(3).all(|r| !r.1), "{reused:?}");
+    // On its own, a viscous term sets up for every prediction.
+    let mut p = Particles::<2>::tank(l0, [16, 14], [16, 10], 2, 2).unwrap();
+    let fixed: Vec<bool> = p.kind.iter().map(|k| k.is_fixed()).collect();
+    let mut alone = ImplicitViscosity::uniform(p.len(), 1.0);
+    let list = mps_kernels::NeighborSearch::<2>::new(3.1 * l0)
+        .unwrap()
+        .build(&p.position)
+        .unwrap();
+    let consts =
+        mps_kernels::LatticeConstants::compute::<2, _>(&InverseDistance, 3.1 * l0, l0).unwrap();
+    let ctx =
+        mps_kernels::OperatorContext::new(&p.position, &list, InverseDistance, 3.1 * l0, consts)
+            .unwrap();
+    let rho = vec![RHO; p.len()];
+    for _ in 0..2 {
+        let s = alone
+            .predict(
+                &ctx,
+                &rho,
+                &fixed,
+                Vector2::new(0.0, -G),
+                1e-3,
+                &mut p.velocity,
+            )
+            .unwrap();
+        assert!(!s.preconditioner_reused);
+    }
+    let (mut du, mut dp, mut u_scale, mut p_scale): (f64, f64, f64, f64) = (0.0, 0.0, 0.0, 0.0);
+    for i in 0..fresh.len() {
+        du = du.max((fresh.velocity[i] - shared.velocity[i]).norm());
+        dp = dp.max((fresh.pressure[i] - shared.pressure[i]).abs());
+        u_scale = u_scale.max(fresh.velocity[i].norm());
+        p_scale = p_scale.max(fresh.pressure[i].abs());
+    }
+    assert!(p_scale > 0.0 && u_scale > 0.0);
+    assert!(
+        dp <= 1e-6 * p_scale,
+        "pressure differs by {dp} of {p_scale} Pa"
+    );
+    assert!(
+        du <= 1e-6 * u_scale,
+        "velocity differs by {du} of {u_scale} m/s"
+    );
+}
