@@ -6,7 +6,7 @@
 //! iteration waits for the previous one's load, subtraction and comparison: about 17 cycles per
 //! candidate on a Zen 1 core. A branch on the test instead mispredicts about every other
 //! candidate (half of a Verlet row lies beyond `r_e`). Here the distances of up to 64
-//! candidates are computed first, independently, into a stack buffer with a bit mask of the
+//! candidates are computed first, independently, into the output slots with a bit mask of the
 //! hits, and only the hits are then written, by walking the mask's set bits: 3.3 times faster
 //! on the Model 1 lattice (3.3 million candidates, 1 thread: 50 to 15 ms).
 
@@ -29,25 +29,27 @@ pub(crate) fn select_within<const D: usize>(
     d2: &mut [f64],
 ) -> usize {
     debug_assert!(idx.len() >= cand.len() && d2.len() >= cand.len());
-    let mut tmp = [0.0f64; WORD];
     let mut n = 0;
     for (w, chunk) in cand.chunks(WORD).enumerate() {
         let base = w * WORD;
+        // The word's squared distances go to its own slots of `d2` (at or after every hit
+        // written so far), then the hits are compacted in place, in order.
+        let slots = &mut d2[base..base + chunk.len()];
         let mut mask = 0u64;
-        for (q, &j) in chunk.iter().enumerate() {
+        for (q, (&j, slot)) in chunk.iter().zip(slots.iter_mut()).enumerate() {
             let d = disp(base + q, j);
             let mut r2 = 0.0;
             for k in 0..D {
                 r2 += d[k] * d[k];
             }
-            tmp[q] = r2;
+            *slot = r2;
             mask |= (((r2 <= r2max) & (j != skip)) as u64) << q;
         }
         while mask != 0 {
             let q = mask.trailing_zeros() as usize;
             mask &= mask - 1;
             idx[n] = chunk[q];
-            d2[n] = tmp[q];
+            d2[n] = d2[base + q];
             n += 1;
         }
     }
