@@ -417,14 +417,14 @@ impl PressureSystem {
 
         let t1 = Instant::now();
         let stats = if map.n_unknowns() > 0 {
-            if reuse {
+            let stats = if reuse {
                 solver.solve_prepared(matrix, &self.rhs, &mut self.x)?
             } else {
                 self.reuse.forget();
-                let stats = solver.solve(matrix, &self.rhs, &mut self.x)?;
-                self.reuse.done();
-                stats
-            }
+                solver.solve(matrix, &self.rhs, &mut self.x)?
+            };
+            self.reuse.solved(reuse, stats.iterations);
+            stats
         } else {
             crate::linear::SolveStats {
                 iterations: 0,

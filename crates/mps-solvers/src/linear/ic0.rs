@@ -303,16 +303,12 @@ impl Ic0 {
                 let (ks, kd) = (l_ptr[k], l_ptr[k + 1] - 1);
                 // Columns of row k are all < k: w holds l_im for the columns m < k of row i
                 // computed so far (and 0 elsewhere).
-                let mut acc = 0.0;
-                if k >= row0 {
-                    for q in ks..kd {
-                        acc += w[l_col[q] as usize] * f64::from(own.vals[q - base]);
-                    }
+                let vals = if k >= row0 {
+                    &own.vals[ks - base..kd - base]
                 } else {
-                    for q in ks..kd {
-                        acc += w[l_col[q] as usize] * f64::from(done_vals[q]);
-                    }
-                }
+                    &done_vals[ks..kd]
+                };
+                let acc = sparse_dot(&l_col[ks..kd], vals, |c| w[c]);
                 let inv_k = if k >= row0 {
                     own.inv_diag[k - row0]
                 } else {
@@ -389,17 +385,12 @@ impl Ic0 {
         for i in rows {
             let s = self.l_ptr[i];
             let d = self.l_ptr[i + 1] - 1;
-            let mut acc = [0.0f64; K];
-            acc.copy_from_slice(&r[i * K..i * K + K]);
-            for p in s..d {
-                let (l, j) = (f64::from(self.l_val[p]), self.l_col[p] as usize * K);
-                for q in 0..K {
-                    acc[q] -= l * y[j + q];
-                }
-            }
+            let sum = sparse_dot_k::<K>(&self.l_col[s..d], &self.l_val[s..d], |c| {
+                &y[c * K..c * K + K]
+            });
             let inv = self.inv_diag[i];
             for q in 0..K {
-                y[i * K + q] = acc[q] * inv;
+                y[i * K + q] = (r[i * K + q] - sum[q]) * inv;
             }
         }
     }
@@ -491,19 +482,17 @@ impl Ic0 {
         for i in rows {
             let s = self.l_ptr[i];
             let d = self.l_ptr[i + 1] - 1;
-            let mut acc = [0.0f64; K];
-            acc.copy_from_slice(&r[i * K..i * K + K]);
-            for p in s..d {
-                let l = f64::from(self.l_val[p]);
-                let c = self.l_col[p] as usize;
-                let y = if c >= start {
+            let y = |c: usize| {
+                if c >= start {
                     &own[(c - start) * K..(c - start) * K + K]
                 } else {
                     &done[c * K..c * K + K]
-                };
-                for q in 0..K {
-                    acc[q] -= l * y[q];
                 }
+            };
+            let sum = sparse_dot_k::<K>(&self.l_col[s..d], &self.l_val[s..d], y);
+            let mut acc = [0.0f64; K];
+            for q in 0..K {
+                acc[q] = r[i * K + q] - sum[q];
             }
             let inv = self.inv_diag[i];
             for q in 0..K {
@@ -623,6 +612,64 @@ impl Preconditioner for Ic0 {
             _ => super::precond::apply_multi_by_component(self, r, z, k),
         }
     }
+}
+
+/// `sum_q vals[q] x(cols[q])` for `K` interleaved vectors (`x(c)` the `K` values of column
+/// `c`), with four partial sums per vector added in the order of [`sparse_dot`] (so one vector
+/// of a `K`-vector sweep equals the single-vector sweep bitwise).
+#[inline]
+fn sparse_dot_k<'a, const K: usize>(
+    cols: &[u32],
+    vals: &[f32],
+    x: impl Fn(usize) -> &'a [f64],
+) -> [f64; K] {
+    let mut part = [[0.0f64; K]; 4];
+    let whole = cols.len() / 4 * 4;
+    for (c, v) in cols[..whole]
+        .chunks_exact(4)
+        .zip(vals[..whole].chunks_exact(4))
+    {
+        for t in 0..4 {
+            let (xv, l) = (x(c[t] as usize), f64::from(v[t]));
+            for q in 0..K {
+                part[t][q] += xv[q] * l;
+            }
+        }
+    }
+    let mut sum = [0.0f64; K];
+    let mut tail = [0.0f64; K];
+    for (&c, &v) in cols[whole..].iter().zip(&vals[whole..]) {
+        let (xv, l) = (x(c as usize), f64::from(v));
+        for q in 0..K {
+            tail[q] += xv[q] * l;
+        }
+    }
+    for q in 0..K {
+        sum[q] = (part[0][q] + part[1][q]) + (part[2][q] + part[3][q]) + tail[q];
+    }
+    sum
+}
+
+/// `sum_q x(cols[q]) vals[q]` with four partial sums (independent chains of additions, so that
+/// the products of a row do not wait on each other: the IC(0) factorisation's row-times-row
+/// products and the one-vector forward sweep), added in a fixed order.
+#[inline]
+fn sparse_dot(cols: &[u32], vals: &[f32], x: impl Fn(usize) -> f64) -> f64 {
+    let mut part = [0.0f64; 4];
+    let whole = cols.len() / 4 * 4;
+    for (c, v) in cols[..whole]
+        .chunks_exact(4)
+        .zip(vals[..whole].chunks_exact(4))
+    {
+        for t in 0..4 {
+            part[t] += x(c[t] as usize) * f64::from(v[t]);
+        }
+    }
+    let mut tail = 0.0;
+    for (&c, &v) in cols[whole..].iter().zip(&vals[whole..]) {
+        tail += x(c as usize) * f64::from(v);
+    }
+    (part[0] + part[1]) + (part[2] + part[3]) + tail
 }
 
 #[cfg(test)]

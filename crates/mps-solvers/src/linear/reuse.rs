@@ -10,12 +10,21 @@ use super::UnknownMap;
 
 /// Whether a solve may keep the set-up of the last one: it has one, the caller allowed it
 /// for this solve (a one-shot permission, so that a solver used on its own sets up every time),
-/// and the unknowns are unchanged.
+/// the unknowns are unchanged, and the last solve on it was not slow (more than
+/// [`SLOW_FACTOR`] times the iterations of the solve that set it up, plus 2: the matrix has
+/// moved away from the factor's, as in the first steps of an FSW run, where the viscosity
+/// falls by orders of magnitude).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub(crate) struct SetupReuse {
     ready: bool,
     allowed: bool,
+    slow: bool,
+    fresh_iterations: usize,
 }
+
+/// A solve on a kept set-up that takes more than `SLOW_FACTOR` times the iterations of the
+/// solve that made it (plus 2) ends the set-up's use.
+pub(crate) const SLOW_FACTOR: f64 = 1.5;
 
 impl SetupReuse {
     /// Allows (or forbids) the next solve to keep the last set-up.
@@ -23,8 +32,9 @@ impl SetupReuse {
         self.allowed = allow;
     }
 
-    /// Whether the next solve keeps the numbering `map` and its preconditioner: allowed, set up
-    /// before, and `map` numbers exactly the particles `active` of `n`. Withdraws the permission.
+    /// Whether the next solve keeps the numbering `map` and its preconditioner (see the type's
+    /// docs; `map` must number exactly the particles `active` of `n`). Withdraws the
+    /// permission.
     pub(crate) fn take(
         &mut self,
         map: &UnknownMap,
@@ -32,7 +42,7 @@ impl SetupReuse {
         active: impl Fn(usize) -> bool,
     ) -> bool {
         let allowed = std::mem::take(&mut self.allowed);
-        allowed && self.ready && map.numbers_exactly(n, active)
+        allowed && self.ready && !self.slow && map.numbers_exactly(n, active)
     }
 
     /// Marks the set-up as missing (before a new one, which may fail).
@@ -40,8 +50,15 @@ impl SetupReuse {
         self.ready = false;
     }
 
-    /// Marks a completed solve's set-up as reusable.
-    pub(crate) fn done(&mut self) {
-        self.ready = true;
+    /// Records a completed solve of `iterations` on a new set-up (`reused == false`, which
+    /// makes the set-up reusable) or on a kept one.
+    pub(crate) fn solved(&mut self, reused: bool, iterations: usize) {
+        if reused {
+            self.slow = iterations as f64 > SLOW_FACTOR * self.fresh_iterations as f64 + 2.0;
+        } else {
+            self.ready = true;
+            self.slow = false;
+            self.fresh_iterations = iterations;
+        }
     }
 }

@@ -505,7 +505,6 @@ impl<const D: usize> ViscousTerm<D> for ImplicitViscosity {
         if !reuse {
             self.reuse.forget();
             self.solver.prepare(&self.matrix)?;
-            self.reuse.done();
         }
         let setup_seconds = start.elapsed().as_secs_f64();
         // Initial guess, interleaved.
@@ -543,6 +542,8 @@ impl<const D: usize> ViscousTerm<D> for ImplicitViscosity {
             )?;
             D
         };
+        let total: usize = stats[..solves].iter().map(|s| s.iterations).sum();
+        self.reuse.solved(reuse, total);
         // Backward Euler's own dissipation, sum_i |u*_i - u^k_i|^2 / (2 dt) per unit mass (in
         // particle order: deterministic).
         let mut damping = 0.0;

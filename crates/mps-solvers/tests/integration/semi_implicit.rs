@@ -494,23 +494,38 @@ fn preconditioners_shared_between_steps_keep_the_solution() {
             StaticWalls,
         )
         .unwrap();
-        let mut reused = Vec::new();
+        let (mut reused, mut iterations) = (Vec::new(), Vec::new());
         for _ in 0..9 {
             let r = step.step(&mut p).unwrap();
             reused.push((
                 r.viscous.preconditioner_reused,
                 r.pressure.preconditioner_reused,
             ));
+            iterations.push(r.viscous.iterations.iter().sum::<usize>());
         }
-        (p, reused)
+        (p, reused, iterations)
     };
-    let (fresh, never) = run(1);
+    let (fresh, never, _) = run(1);
     assert!(never.iter().all(|&(v, p)| !v && !p), "{never:?}");
-    let (shared, reused) = run(3);
-    let viscous: Vec<bool> = reused.iter().map(|r| r.0).collect();
-    assert_eq!(
-        viscous,
-        [false, true, true, false, true, true, false, true, true]
+    let (shared, reused, its) = run(3);
+    // Viscous: a new set-up at steps 0, 3 and 6; in between the kept one, unless the solve
+    // before, on a kept set-up, took more than 1.5 times the iterations of its set-up's first
+    // solve plus 2.
+    let mut made = 0;
+    for k in 0..9 {
+        let expected =
+            k % 3 != 0 && !(reused[k - 1].0 && its[k - 1] as f64 > 1.5 * its[made] as f64 + 2.0);
+        assert_eq!(
+            reused[k].0, expected,
+            "step {k}: {reused:?}, iterations {its:?}"
+        );
+        if !reused[k].0 {
+            made = k;
+        }
+    }
+    assert!(
+        reused.iter().filter(|r| r.0).count() >= 4,
+        "{reused:?}, iterations {its:?}"
     );
     let ppe = reused.iter().filter(|r| r.1).count();
     assert!(
