@@ -174,6 +174,36 @@ impl<P: ToolShape> Tool<P> {
     }
 }
 
+/// A probe of either shape, for scenes chosen at run time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum AnyProbe {
+    /// Cylindrical probe.
+    Cylindrical(CylindricalProbe),
+    /// Truncated conical probe.
+    Conical(ConicalProbe),
+}
+
+impl ToolShape for AnyProbe {
+    fn z_range(&self) -> (f64, f64) {
+        match self {
+            AnyProbe::Cylindrical(p) => p.z_range(),
+            AnyProbe::Conical(p) => p.z_range(),
+        }
+    }
+    fn radius_at(&self, z: f64) -> f64 {
+        match self {
+            AnyProbe::Cylindrical(p) => p.radius_at(z),
+            AnyProbe::Conical(p) => p.radius_at(z),
+        }
+    }
+    fn name(&self) -> &'static str {
+        match self {
+            AnyProbe::Cylindrical(p) => p.name(),
+            AnyProbe::Conical(p) => p.name(),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
