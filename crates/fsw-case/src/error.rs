@@ -87,6 +87,20 @@ pub(crate) fn positive(
     }
 }
 
+/// `value` of scene key `key` if finite and `> 0`, otherwise an error naming the key and `what`
+/// it is.
+pub(crate) fn finite_positive(key: &'static str, value: f64, what: &str) -> Result<f64, FswError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(FswError::key(
+            key,
+            value,
+            format!("{what} must be finite and > 0"),
+        ))
+    }
+}
+
 /// A number for a message: plain for magnitudes in `[1e-3, 1e6)` (`0.5`, `12`, `-1`), short
 /// scientific notation otherwise (`1e308`, `2.5e-12`, not a 309-digit integer), and `nan`, `inf`,
 /// `-inf` as such.

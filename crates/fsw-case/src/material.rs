@@ -27,7 +27,7 @@
 //! `Z = epsdot exp(Q/(R T))`, with the regularised viscosity `eta = sigma / (3 epsdot)` of
 //! [`materials::PlasticViscosity`] (temperature cap at 0.97 of the solidus).
 
-use crate::error::{short, FswError};
+use crate::error::{finite_positive, short, FswError};
 use materials::ViscosityModel;
 use materials::{
     ConstantThermal, HeatGeneration, SellarsTegart, TabulatedThermal, ThermalProperties, Workpiece,
@@ -280,19 +280,6 @@ fn label(key: &'static str, name: &Option<String>, default: &str) -> Result<Stri
     }
 }
 
-/// `value` of `key` if finite and > 0, else an error naming the key.
-fn positive_key(key: &'static str, value: f64, what: &str) -> Result<f64, FswError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(value)
-    } else {
-        Err(FswError::key(
-            key,
-            value,
-            format!("{what} must be finite and > 0"),
-        ))
-    }
-}
-
 /// Resolves `[material]` and `[tool_material]` (either absent: its default preset). Every
 /// refusal names the key (`material.ln_a`) and says what to give.
 pub fn resolve(
@@ -328,7 +315,7 @@ pub fn resolve(
     // A constant from the scene, else the preset's, else an error naming the missing key.
     let get = |key: &'static str, v: Option<f64>, preset: Option<f64>, what: &str| {
         match v.or(preset) {
-            Some(x) => positive_key(key, x, what),
+            Some(x) => finite_positive(key, x, what),
             None => Err(FswError::key(
                 key,
                 f64::NAN,
@@ -470,17 +457,17 @@ pub fn resolve(
         ToolPreset::H13 => materials::presets::h13_tool(),
     };
     let tb = *tool_base.thermal();
-    let trho = positive_key(
+    let trho = finite_positive(
         "tool_material.density_kg_m3",
         t.density_kg_m3.unwrap_or(tb.density(293.0)),
         "the tool density (kg/m^3; tool steel about 7800)",
     )?;
-    let tk = positive_key(
+    let tk = finite_positive(
         "tool_material.conductivity_w_m_k",
         t.conductivity_w_m_k.unwrap_or(tb.conductivity(293.0)),
         "the tool conductivity (W/(m K); H13 24.3)",
     )?;
-    let tcp = positive_key(
+    let tcp = finite_positive(
         "tool_material.specific_heat_j_kg_k",
         t.specific_heat_j_kg_k.unwrap_or(tb.specific_heat(293.0)),
         "the tool specific heat (J/(kg K); H13 460)",

@@ -34,7 +34,7 @@
 //! `[contact]` ([`crate::contact`]) and `[[probe]]` thermocouples ([`crate::probes`]).
 
 use crate::contact::{ContactConfig, ContactModel};
-use crate::error::{short, FswError};
+use crate::error::{finite_positive, short, FswError};
 use crate::material::{MaterialConfig, SceneMaterials, ToolMaterialConfig};
 use crate::motion::ToolMotion;
 use crate::probes::{validate_probes, ProbeConfig, ProbeSpec};
@@ -100,19 +100,6 @@ fn in_range(key: &'static str, value: f64, lo: f64, hi: f64, what: &str) -> Resu
             key,
             value,
             format!("{what} must lie in [{}, {}]", short(lo), short(hi)),
-        ))
-    }
-}
-
-/// `value` of `key` if finite and `> 0`, otherwise an error naming the key and `what` it is.
-fn finite_positive(key: &'static str, value: f64, what: &str) -> Result<f64, FswError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(value)
-    } else {
-        Err(FswError::key(
-            key,
-            value,
-            format!("{what} must be finite and > 0"),
         ))
     }
 }

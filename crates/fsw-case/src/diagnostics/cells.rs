@@ -99,6 +99,19 @@ impl<const D: usize> Envelope<D> {
         }
         idx
     }
+    /// The cell coordinates of the column holding `x` (the last coordinate left 0), or `None`
+    /// outside the envelope's columns (the height is not checked).
+    fn column_cell(&self, x: &SVector<f64, D>) -> Option<[usize; D]> {
+        let mut c = [0usize; D];
+        for k in 0..D - 1 {
+            let f = ((x[k] - self.origin[k]) / self.l0).floor();
+            if !(f >= 0.0 && f < self.cells[k] as f64) {
+                return None;
+            }
+            c[k] = f as usize;
+        }
+        Some(c)
+    }
     /// Linear index of the column of cell `c` (the cell with its last coordinate dropped).
     fn column(&self, c: &[usize; D]) -> usize {
         let mut idx = 0;
@@ -132,17 +145,7 @@ fn column_tops<const D: usize>(
     let mut top = vec![f64::NEG_INFINITY; columns];
     for (x, _) in positions.iter().zip(workpiece).filter(|(_, w)| **w) {
         // The column only: the height may be above the envelope (flash, a raised surface).
-        let mut inside = true;
-        let mut c = [0usize; D];
-        for k in 0..D - 1 {
-            let f = ((x[k] - env.origin[k]) / env.l0).floor();
-            if !(f >= 0.0 && f < env.cells[k] as f64) {
-                inside = false;
-                break;
-            }
-            c[k] = f as usize;
-        }
-        if inside {
+        if let Some(c) = env.column_cell(x) {
             let col = env.column(&c);
             top[col] = top[col].max(x[D - 1]);
         }
@@ -243,17 +246,10 @@ pub fn low_density_share<const D: usize>(
         }
         if D >= 3 {
             let x = &positions[i];
-            let mut c = [0usize; D];
-            let mut inside = true;
-            for k in 0..D - 1 {
-                let f = ((x[k] - env.origin[k]) / env.l0).floor();
-                if !(f >= 0.0 && f < env.cells[k] as f64) {
-                    inside = false;
-                    break;
-                }
-                c[k] = f as usize;
-            }
-            if !inside || x[D - 1] > top[env.column(&c)] - r_e {
+            let below = env
+                .column_cell(x)
+                .is_some_and(|c| x[D - 1] <= top[env.column(&c)] - r_e);
+            if !below {
                 continue;
             }
         }
