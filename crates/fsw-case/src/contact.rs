@@ -210,32 +210,27 @@ impl ContactConfig {
             )),
             None => Ok(()),
         };
+        // The keys of the Coulomb model, refused by the other models.
+        let no_coulomb_keys = || {
+            unused(
+                "contact.friction_coefficient",
+                self.friction_coefficient,
+                "coulomb",
+            )?;
+            unused(
+                "contact.contact_pressure_mpa",
+                self.contact_pressure_mpa,
+                "coulomb",
+            )
+        };
         match model {
             ContactName::Sticking => {
                 unused("contact.slip_ratio", self.slip_ratio, "slip")?;
-                unused(
-                    "contact.friction_coefficient",
-                    self.friction_coefficient,
-                    "coulomb",
-                )?;
-                unused(
-                    "contact.contact_pressure_mpa",
-                    self.contact_pressure_mpa,
-                    "coulomb",
-                )?;
+                no_coulomb_keys()?;
                 Ok(ContactModel::Sticking)
             }
             ContactName::Slip => {
-                unused(
-                    "contact.friction_coefficient",
-                    self.friction_coefficient,
-                    "coulomb",
-                )?;
-                unused(
-                    "contact.contact_pressure_mpa",
-                    self.contact_pressure_mpa,
-                    "coulomb",
-                )?;
+                no_coulomb_keys()?;
                 match self.slip_ratio {
                     Some(s) if (0.0..=1.0).contains(&s) => Ok(ContactModel::Slip { slip_ratio: s }),
                     Some(s) => Err(FswError::key(

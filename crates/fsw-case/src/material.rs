@@ -34,6 +34,10 @@ use materials::{
 };
 use serde::{Deserialize, Serialize};
 
+mod thermal;
+
+pub use thermal::ThermalLaw;
+
 /// A workpiece preset name in a scene file.
 #[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq)]
 pub enum WorkpiecePreset {
@@ -105,75 +109,6 @@ pub struct ToolMaterialConfig {
     pub conductivity_w_m_k: Option<f64>,
     /// Specific heat (J/(kg K)).
     pub specific_heat_j_kg_k: Option<f64>,
-}
-
-/// Thermal properties of one material: constant or tabulated in temperature.
-#[derive(Debug, Clone, PartialEq)]
-pub enum ThermalLaw {
-    /// Temperature-independent.
-    Constant(ConstantThermal),
-    /// Tabulated in temperature (linear between nodes).
-    Tabulated(TabulatedThermal),
-}
-
-impl ThermalLaw {
-    /// Whether the properties depend on temperature.
-    pub fn is_temperature_dependent(&self) -> bool {
-        matches!(self, ThermalLaw::Tabulated(_))
-    }
-
-    /// The largest diffusion rate `k / (rho c_p)` (m^2/s) over `[t_lo, t_hi]` (K), evaluated
-    /// at the table nodes inside it and at both ends (exact for a piecewise-linear table up to
-    /// the curvature of a ratio of linear functions, which is below 0.1 % between the nodes of
-    /// the presets); the explicit heat step's limit is set by it.
-    pub fn max_conductivity_and_min_capacity(&self, t_lo: f64, t_hi: f64) -> (f64, f64) {
-        let mut ts = vec![t_lo, t_hi];
-        if let ThermalLaw::Tabulated(t) = self {
-            for table in [
-                t.density_table(),
-                t.conductivity_table(),
-                t.specific_heat_table(),
-            ] {
-                ts.extend(
-                    table
-                        .temperatures()
-                        .iter()
-                        .copied()
-                        .filter(|x| (t_lo..=t_hi).contains(x)),
-                );
-            }
-        }
-        ts.iter().fold((0.0f64, f64::INFINITY), |(k, c), &t| {
-            (
-                k.max(self.conductivity(t)),
-                c.min(self.volumetric_heat_capacity(t)),
-            )
-        })
-    }
-}
-
-impl ThermalProperties for ThermalLaw {
-    /// `rho(T)` (kg/m^3).
-    fn density(&self, t: f64) -> f64 {
-        match self {
-            ThermalLaw::Constant(c) => c.density(t),
-            ThermalLaw::Tabulated(c) => c.density(t),
-        }
-    }
-    /// `k(T)` (W/(m K)).
-    fn conductivity(&self, t: f64) -> f64 {
-        match self {
-            ThermalLaw::Constant(c) => c.conductivity(t),
-            ThermalLaw::Tabulated(c) => c.conductivity(t),
-        }
-    }
-    /// `c_p(T)` (J/(kg K)).
-    fn specific_heat(&self, t: f64) -> f64 {
-        match self {
-            ThermalLaw::Constant(c) => c.specific_heat(t),
-            ThermalLaw::Tabulated(c) => c.specific_heat(t),
-        }
-    }
 }
 
 /// The materials of a scene, resolved and validated (SI units).
@@ -540,86 +475,4 @@ impl FswMaterials {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn parse(text: &str) -> Result<SceneMaterials, FswError> {
-        #[derive(Deserialize)]
-        struct T {
-            material: Option<MaterialConfig>,
-            tool_material: Option<ToolMaterialConfig>,
-        }
-        let t: T = toml::from_str(text).unwrap();
-        resolve(t.material.as_ref(), t.tool_material.as_ref())
-    }
-
-    #[test]
-    fn presets_and_overrides_resolve() {
-        let paper = SceneMaterials::paper();
-        assert_eq!(paper.workpiece_name, "A1100");
-        assert_eq!(paper.workpiece, {
-            let a = materials::presets::a1100();
-            Workpiece::new(
-                "scene material",
-                *a.flow_stress(),
-                *a.thermal(),
-                a.solidus(),
-            )
-            .unwrap()
-        });
-        let m = paper.fsw_materials(293.0);
-        let old = FswMaterials::paper(293.0);
-        assert_eq!(m.workpiece_thermal, old.workpiece_thermal);
-        assert_eq!(m.tool_thermal, old.tool_thermal);
-        assert_eq!(m.density, old.density);
-        for (e, t) in [(1e-3, 293.0), (10.0, 700.0), (1e3, 880.0)] {
-            assert_eq!(m.viscosity.eta(e, t), old.viscosity.eta(e, t));
-        }
-        let s = parse("[material]\npreset = \"AA6061\"\n").unwrap();
-        assert!(s.is_temperature_dependent());
-        assert_eq!(s.workpiece.solidus(), 855.0);
-        assert!(s.describe().starts_with("AA6061"));
-        let c = parse("[material]\npreset = \"AA6061\"\ntemperature_dependent = false\n").unwrap();
-        assert!(!c.is_temperature_dependent());
-        let o = parse("[material]\npreset = \"AA7075\"\nsolidus_k = 760.0\nname = \"7075-T6\"\n[tool_material]\npreset = \"H13\"\n").unwrap();
-        assert_eq!(o.workpiece.solidus(), 760.0);
-        assert_eq!(o.workpiece_name, "7075-T6");
-        assert_eq!(o.tool_thermal.density(300.0), 7800.0);
-        let explicit = "[material]\nalpha_per_mpa = 0.045\nln_a = 24.67\nn = 5.66\nq_j_per_mol = 158300.0\ndensity_kg_m3 = 2710.0\nconductivity_w_m_k = 234.0\nspecific_heat_j_kg_k = 900.0\nsolidus_k = 916.0\n";
-        let e = parse(explicit).unwrap();
-        assert_eq!(e.workpiece_name, "custom");
-        assert_eq!(e.workpiece.flow_stress(), paper.workpiece.flow_stress());
-    }
-
-    #[test]
-    fn bad_materials_name_the_key() {
-        let cases = [
-            ("[material]\nalpha_per_mpa = 0.045\n", "material.ln_a"),
-            ("[material]\npreset = \"A1100\"\nn = -1.0\n", "material.n"),
-            (
-                "[material]\npreset = \"A1100\"\nln_a = 1e300\n",
-                "material.ln_a",
-            ),
-            (
-                "[material]\npreset = \"A1100\"\ntemperature_dependent = true\n",
-                "material.temperature_dependent",
-            ),
-            (
-                "[material]\npreset = \"AA6061\"\nheat_fraction = 1.5\n",
-                "material.heat_fraction",
-            ),
-            (
-                "[material]\npreset = \"AA6061\"\nsolidus_k = 9000.0\n",
-                "material.solidus_k",
-            ),
-            (
-                "[tool_material]\nconductivity_w_m_k = 0.0\n",
-                "tool_material.conductivity_w_m_k",
-            ),
-        ];
-        for (text, key) in cases {
-            let e = parse(text).unwrap_err().to_string();
-            assert!(e.contains(key), "{key}: {e}");
-        }
-    }
-}
+mod tests;

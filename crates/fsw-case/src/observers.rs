@@ -197,6 +197,20 @@ impl Observers {
         let name = scene.tool.probe.name();
         let pos: Vec<Vector3<f64>> = sim.particles().position.iter().map(lift).collect();
         let step = sim.steps();
+        // The vertical section's picture; the plan section's differs in title, positions and
+        // vertical axis.
+        let section = SectionImage {
+            title: "",
+            positions: &pos,
+            values: &code,
+            label: "material",
+            range: Some((0.0, 3.0)),
+            velocities: None,
+            arrow_every: 1,
+            include: None,
+            axis_labels: ["x along the weld (mm)", "z (mm)"],
+            colours: ColourMap::Categories(&cats),
+        };
         if D == 3 {
             let title = format!(
                 "joint-side tracers, {name}, t = {t:.3} s, {phase} (section through the tool axis)"
@@ -205,15 +219,7 @@ impl Observers {
                 &out_dir.join(tracer_section_name(step)),
                 &SectionImage {
                     title: &title,
-                    positions: &pos,
-                    values: &code,
-                    label: "material",
-                    range: Some((0.0, 3.0)),
-                    velocities: None,
-                    arrow_every: 1,
-                    include: None,
-                    axis_labels: ["x along the weld (mm)", "z (mm)"],
-                    colours: ColourMap::Categories(&cats),
+                    ..section
                 },
                 &SectionPlane::lattice_layer(sim.motion().origin(t).y, l0),
             )?;
@@ -247,14 +253,8 @@ impl Observers {
             &SectionImage {
                 title: &title,
                 positions: &plan,
-                values: &code,
-                label: "material",
-                range: Some((0.0, 3.0)),
-                velocities: None,
-                arrow_every: 1,
-                include: None,
                 axis_labels: ["x along the weld (mm)", "y across the joint (mm)"],
-                colours: ColourMap::Categories(&cats),
+                ..section
             },
             &plane,
         )

@@ -34,19 +34,10 @@ pub trait FlowStress {
     fn sigma(&self, epsdot: f64, t: f64) -> f64;
 }
 
-impl<F: FlowStress + ?Sized> FlowStress for &F {
-    /// Forwards to `F::sigma`; flow stress in Pa.
-    fn sigma(&self, epsdot: f64, t: f64) -> f64 {
-        (**self).sigma(epsdot, t)
-    }
-}
-
-impl<F: FlowStress + ?Sized> FlowStress for Box<F> {
-    /// Forwards to `F::sigma`; flow stress in Pa.
-    fn sigma(&self, epsdot: f64, t: f64) -> f64 {
-        (**self).sigma(epsdot, t)
-    }
-}
+forward_to_pointee!(FlowStress {
+    /// Forwards to `P::sigma`; flow stress in Pa.
+    fn sigma(&self, epsdot: f64, t: f64) -> f64;
+});
 
 /// Sellars–Tegart (hyperbolic-sine) flow stress with Zener–Hollomon
 /// temperature compensation.

@@ -34,6 +34,29 @@
 
 #![warn(missing_docs)]
 
+/// Implements the trait `$tr` for `&P` and `Box<P>` (`P: $tr + ?Sized`) by forwarding each
+/// listed method to the pointee, so that borrowed and boxed laws (`&dyn FlowStress`,
+/// `Box<dyn ViscosityModel>`) are laws themselves. The methods not listed keep the trait's
+/// default bodies.
+macro_rules! forward_to_pointee {
+    ($tr:ident { $($methods:tt)+ }) => {
+        forward_to_pointee!(@impl &P, $tr { $($methods)+ });
+        forward_to_pointee!(@impl Box<P>, $tr { $($methods)+ });
+    };
+    (@impl $ptr:ty, $tr:ident {
+        $( $(#[$attr:meta])* fn $name:ident(&self $(, $arg:ident: $ty:ty)*) -> $ret:ty; )+
+    }) => {
+        impl<P: $tr + ?Sized> $tr for $ptr {
+            $(
+                $(#[$attr])*
+                fn $name(&self $(, $arg: $ty)*) -> $ret {
+                    (**self).$name($($arg),*)
+                }
+            )+
+        }
+    };
+}
+
 pub mod error;
 pub mod flow_stress;
 pub mod heat;

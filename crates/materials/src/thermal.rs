@@ -30,35 +30,14 @@ pub trait ThermalProperties {
     }
 }
 
-impl<P: ThermalProperties + ?Sized> ThermalProperties for &P {
+forward_to_pointee!(ThermalProperties {
     /// Forwards to `P::density` (kg/m^3).
-    fn density(&self, t: f64) -> f64 {
-        (**self).density(t)
-    }
+    fn density(&self, t: f64) -> f64;
     /// Forwards to `P::conductivity` (W/(m K)).
-    fn conductivity(&self, t: f64) -> f64 {
-        (**self).conductivity(t)
-    }
+    fn conductivity(&self, t: f64) -> f64;
     /// Forwards to `P::specific_heat` (J/(kg K)).
-    fn specific_heat(&self, t: f64) -> f64 {
-        (**self).specific_heat(t)
-    }
-}
-
-impl<P: ThermalProperties + ?Sized> ThermalProperties for Box<P> {
-    /// Forwards to `P::density` (kg/m^3).
-    fn density(&self, t: f64) -> f64 {
-        (**self).density(t)
-    }
-    /// Forwards to `P::conductivity` (W/(m K)).
-    fn conductivity(&self, t: f64) -> f64 {
-        (**self).conductivity(t)
-    }
-    /// Forwards to `P::specific_heat` (J/(kg K)).
-    fn specific_heat(&self, t: f64) -> f64 {
-        (**self).specific_heat(t)
-    }
-}
+    fn specific_heat(&self, t: f64) -> f64;
+});
 
 /// Temperature-independent thermal properties.
 #[derive(Debug, Clone, Copy, PartialEq)]

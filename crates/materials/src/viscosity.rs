@@ -30,19 +30,10 @@ pub trait ViscosityModel {
     fn eta(&self, epsdot: f64, t: f64) -> f64;
 }
 
-impl<V: ViscosityModel + ?Sized> ViscosityModel for &V {
-    /// Forwards to `V::eta`; viscosity in Pa s.
-    fn eta(&self, epsdot: f64, t: f64) -> f64 {
-        (**self).eta(epsdot, t)
-    }
-}
-
-impl<V: ViscosityModel + ?Sized> ViscosityModel for Box<V> {
-    /// Forwards to `V::eta`; viscosity in Pa s.
-    fn eta(&self, epsdot: f64, t: f64) -> f64 {
-        (**self).eta(epsdot, t)
-    }
-}
+forward_to_pointee!(ViscosityModel {
+    /// Forwards to `P::eta`; viscosity in Pa s.
+    fn eta(&self, epsdot: f64, t: f64) -> f64;
+});
 
 /// Newtonian fluid: `eta(epsdot, T) = eta` (Pa s) for every input.
 ///

@@ -49,58 +49,30 @@ use crate::surface::SurfaceDetection;
 use crate::viscous::{ViscousStats, ViscousTerm};
 use mps_kernels::{
     divergence, number_density, CorrectedGradient, GradientScheme, LatticeConstants, NeighborList,
-    OperatorContext, PeriodicBox, StandardGradient, VerletNeighbors, WeightFunction,
+    PeriodicBox, StandardGradient, VerletNeighbors, WeightFunction,
 };
 use nalgebra::SVector;
 use rayon::prelude::*;
 use std::time::Instant;
 
 mod builder;
+mod checks;
 mod config;
+mod contexts;
+mod correction;
 mod report;
 mod resume;
+mod wall_forces;
 mod walls;
 
 pub use builder::{DefaultStep, StepBuilder};
+use checks::{check_state, CheckInput};
 pub use config::{DivergenceScheme, StepConfig, TimeStepControl};
+use contexts::contexts_on;
+pub use contexts::StepContexts;
+use correction::CorrectionWork;
 pub use report::{StageSeconds, StepReport};
 pub use walls::{set_wall_velocities, SlidingWall, StaticWalls, WallMotion, WallVelocity};
-
-/// Rows per parallel task of the pressure correction.
-const CORRECTION_ROWS: usize = 512;
-
-/// The three contexts of `config`'s radii with their lattice constants `[density, gradient,
-/// Laplacian]` on `list`, whose stored distances are those of `pos`.
-fn contexts_on<'a, const D: usize, W: WeightFunction>(
-    pos: &'a [SVector<f64, D>],
-    list: &'a NeighborList,
-    w: W,
-    config: &StepConfig<D>,
-    [c_n, c_g, c_l]: [LatticeConstants; 3],
-) -> Result<StepContexts<'a, D, W>, StepError> {
-    let (re_n, re_g, re_l) = (
-        config.r_e_density,
-        config.r_e_gradient,
-        config.r_e_laplacian,
-    );
-    Ok(StepContexts {
-        density: OperatorContext::with_current_distances(pos, list, w, re_n, c_n)?,
-        gradient: OperatorContext::with_current_distances(pos, list, w, re_g, c_g)?,
-        laplacian: OperatorContext::with_current_distances(pos, list, w, re_l, c_l)?,
-    })
-}
-
-/// The operator contexts of a step's three effective radii at one set of positions, sharing
-/// one neighbour list ([`SemiImplicitStep::contexts`]).
-#[derive(Debug, Clone, Copy)]
-pub struct StepContexts<'a, const D: usize, W: WeightFunction> {
-    /// The number-density radius `r_e,n` with its lattice constants.
-    pub density: OperatorContext<'a, D, W>,
-    /// The gradient radius `r_e,grad` with its lattice constants.
-    pub gradient: OperatorContext<'a, D, W>,
-    /// The Laplacian radius `r_e,lap` with its lattice constants.
-    pub laplacian: OperatorContext<'a, D, W>,
-}
 
 /// The semi-implicit MPS step, generic over the weight `W`, viscous term `V`, pressure source `S`,
 /// gradient scheme `G`, linear solver `L` and wall motion `M`. Keeps the neighbour list, the PPE
@@ -163,12 +135,11 @@ pub struct SemiImplicitStep<const D: usize, W, V, S, G, L, M = StaticWalls> {
     rho: Vec<f64>,
     fixed: Vec<bool>,
     div: Vec<f64>,
-    p_grad: Vec<f64>,
-    du: Vec<SVector<f64, D>>,
-    /// Pressure-gradient stencil buffers, one per chunk of [`CORRECTION_ROWS`] rows.
-    row_scratch: Vec<Vec<SVector<f64, D>>>,
-    /// Kinetic-energy change of the correction per unit mass, per particle.
-    ke_change: Vec<f64>,
+    correction: CorrectionWork<D>,
+    /// Which fixed particles' pair forces the step records (empty: none).
+    wall_tally: Vec<bool>,
+    /// The recorded pair forces on the fluid (N; N/m in 2-D), per particle.
+    wall_force: Vec<SVector<f64, D>>,
     regularisation: RegularisationWork<D>,
     time: f64,
     step: u64,
@@ -214,10 +185,9 @@ where
             rho: Vec::new(),
             fixed: Vec::new(),
             div: Vec::new(),
-            p_grad: Vec::new(),
-            du: Vec::new(),
-            row_scratch: Vec::new(),
-            ke_change: Vec::new(),
+            correction: CorrectionWork::default(),
+            wall_tally: Vec::new(),
+            wall_force: Vec::new(),
             regularisation: RegularisationWork::default(),
             time: 0.0,
             step: 0,
@@ -256,7 +226,7 @@ where
     /// with its distance at `pos` (filtered from the Verlet list, which is rebuilt first if some
     /// particle moved more than half the skin since the last build; cached while `pos` is
     /// unchanged). Callers evaluating operators after a step (strain rate, heat, diagnostics)
-    /// share it, with [`OperatorContext::with_current_distances`].
+    /// share it, with [`OperatorContext::with_current_distances`](mps_kernels::OperatorContext::with_current_distances).
     pub fn neighbor_list(&mut self, pos: &[SVector<f64, D>]) -> Result<&NeighborList, StepError> {
         Ok(self.neighbors.current(pos)?)
     }
@@ -321,49 +291,6 @@ where
         self.weight
     }
 
-    fn max_fluid_speed(p: &Particles<D>) -> f64 {
-        p.velocity
-            .iter()
-            .zip(&p.kind)
-            .filter(|(_, k)| **k == ParticleKind::Fluid)
-            .map(|(u, _)| u.norm())
-            .fold(0.0, f64::max)
-    }
-
-    /// The time step for the current state.
-    fn choose_dt(&self, p: &Particles<D>) -> Result<f64, StepError> {
-        let umax = Self::max_fluid_speed(p);
-        match self.config.time_step {
-            TimeStepControl::Fixed(dt) => {
-                if let Some(cmax) = self.config.max_courant {
-                    let c = umax * dt / self.config.l0;
-                    if c > cmax {
-                        return Err(StepError::StabilityLimit {
-                            limit: "CFL (u_max dt / l0)",
-                            value: c,
-                            max: cmax,
-                            hint: "reduce dt or use TimeStepControl::Adaptive".to_string(),
-                        });
-                    }
-                }
-                Ok(dt)
-            }
-            TimeStepControl::Adaptive {
-                courant,
-                dt_min,
-                dt_max,
-            } => {
-                let u = umax.max(self.config.gravity.norm() * dt_max);
-                let dt = if u > 0.0 {
-                    courant * self.config.l0 / u
-                } else {
-                    dt_max
-                };
-                Ok(dt.clamp(dt_min, dt_max))
-            }
-        }
-    }
-
     /// Advances `particles` by one step; see the module documentation for the sequence.
     /// On error the particle state is partly updated and should be discarded.
     pub fn step(&mut self, p: &mut Particles<D>) -> Result<StepReport, StepError> {
@@ -391,7 +318,8 @@ where
         let n = p.len();
         carried.validate(n)?;
         let cfg = self.config;
-        let dt = self.choose_dt(p)?;
+        let constants = self.lattice_constants();
+        let dt = cfg.time_step_for(p)?;
         self.rho.clear();
         self.rho.resize(n, cfg.rho);
         self.fixed.clear();
@@ -410,13 +338,7 @@ where
         let rebuilds_before = self.neighbors.rebuilds();
         let viscous = {
             let list = self.neighbors.current(&p.position)?;
-            let ctx = OperatorContext::with_current_distances(
-                &p.position,
-                list,
-                self.weight,
-                cfg.r_e_laplacian,
-                self.c_laplacian,
-            )?;
+            let ctx = contexts_on(&p.position, list, self.weight, &cfg, constants)?.laplacian;
             self.viscous.predict(
                 &ctx,
                 &self.rho,
@@ -469,13 +391,8 @@ where
         self.neighbors.current(&p.position)?;
         let t_advect = Instant::now();
         let list = self.neighbors.last_current();
-        let ctx_n = OperatorContext::with_current_distances(
-            &p.position,
-            list,
-            self.weight,
-            cfg.r_e_density,
-            self.c_density,
-        )?;
+        let ctx = contexts_on(&p.position, list, self.weight, &cfg, constants)?;
+        let ctx_n = ctx.density;
         number_density(&ctx_n, &mut p.number_density)?;
         cfg.surface.detect(
             &ctx_n,
@@ -486,13 +403,7 @@ where
         )?;
 
         // 6. pressure Poisson equation.
-        let ctx_g = OperatorContext::with_current_distances(
-            &p.position,
-            list,
-            self.weight,
-            cfg.r_e_gradient,
-            self.c_gradient,
-        )?;
+        let ctx_g = ctx.gradient;
         let div_u = if self.source.needs_divergence() {
             self.div.resize(n, 0.0);
             match cfg.divergence {
@@ -515,13 +426,7 @@ where
             rho: cfg.rho,
             dt,
         };
-        let ctx_l = OperatorContext::with_current_distances(
-            &p.position,
-            list,
-            self.weight,
-            cfg.r_e_laplacian,
-            self.c_laplacian,
-        )?;
+        let ctx_l = ctx.laplacian;
         self.pressure.settings = cfg.pressure;
         let pressure = self.pressure.solve(
             &ctx_l,
@@ -535,62 +440,9 @@ where
 
         let t_pressure = Instant::now();
         // 7. correction on fluid particles.
-        self.p_grad.clear();
-        self.p_grad
-            .extend(p.pressure.iter().zip(&p.kind).map(|(&pr, &k)| {
-                if k == ParticleKind::Dummy {
-                    f64::INFINITY
-                } else {
-                    pr
-                }
-            }));
-        self.du.resize(n, SVector::zeros());
-        {
-            let scheme = &self.gradient;
-            let pg = &self.p_grad;
-            let kind = &p.kind;
-            let factor = -dt / cfg.rho;
-            // One stencil buffer per chunk of rows, kept between steps.
-            self.row_scratch
-                .resize_with(n.div_ceil(CORRECTION_ROWS), Vec::new);
-            self.du
-                .par_chunks_mut(CORRECTION_ROWS)
-                .zip(self.row_scratch.par_iter_mut())
-                .enumerate()
-                .for_each(|(t, (chunk, g))| {
-                    for (i, du) in (t * CORRECTION_ROWS..).zip(chunk.iter_mut()) {
-                        if kind[i] != ParticleKind::Fluid {
-                            *du = SVector::zeros();
-                            continue;
-                        }
-                        scheme.row_weights(&ctx_g, i, g);
-                        let hat = scheme.reference_value(&ctx_g, i, pg);
-                        let grad = list
-                            .neighbors(i)
-                            .iter()
-                            .zip(g.iter())
-                            .filter(|(&j, _)| kind[j as usize] != ParticleKind::Dummy)
-                            .fold(SVector::<f64, D>::zeros(), |acc, (&j, gk)| {
-                                acc + gk * (pg[j as usize] - hat)
-                            });
-                        *du = grad * factor;
-                    }
-                });
-        }
-        // Kinetic energy the correction adds per unit mass, u* . du + |du|^2 / 2, per particle.
-        self.ke_change.resize(n, 0.0);
-        p.velocity
-            .par_iter_mut()
-            .zip(p.position.par_iter_mut())
-            .zip(self.du.par_iter())
-            .zip(self.ke_change.par_iter_mut())
-            .for_each(|(((u, x), du), e)| {
-                *e = u.dot(du) + 0.5 * du.norm_squared();
-                *u += du;
-                *x += du * dt;
-            });
-        let correction_power =
-            crate::linear::dot::sum(&self.ke_change) * cfg.rho * cfg.l0.powi(D as i32) / dt;
+        self.correction
+            .compute(&ctx_g, &self.gradient, p, -dt / cfg.rho, &self.wall_tally);
+        let correction_power = self.correction.apply(p, dt) * cfg.rho * cfg.l0.powi(D as i32) / dt;
 
         // 8. regularisation after the correction (shifting), periodic wrap.
         let regularisation = if Regularisation::<D>::acts_after_correction(&cfg.regularisation) {
@@ -618,49 +470,22 @@ where
 
         let rebuilds = self.neighbors.rebuilds() - rebuilds_before;
 
-        // 9. checks (sequential: the first offending particle is reported).
-        let limit = cfg.runaway_courant * cfg.l0 / dt;
-        let mut max_speed: f64 = 0.0;
-        for i in 0..n {
-            let quantity = if !p.velocity[i].iter().all(|v| v.is_finite()) {
-                Some("velocity")
-            } else if !p.position[i].iter().all(|v| v.is_finite()) {
-                Some("position")
-            } else if !p.pressure[i].is_finite() {
-                Some("pressure")
-            } else {
-                None
-            };
-            if let Some(quantity) = quantity {
-                return Err(StepError::NonFinite {
-                    step: Some(self.step),
-                    particle: i,
-                    quantity,
-                });
-            }
-            if p.kind[i] == ParticleKind::Fluid {
-                let speed = p.velocity[i].norm();
-                if speed > limit {
-                    let list = self.neighbors.last_current();
-                    let nearest = list
-                        .neighbor_distances(i)
-                        .iter()
-                        .copied()
-                        .fold(f64::INFINITY, f64::min);
-                    return Err(StepError::Runaway {
-                        step: self.step,
-                        particle: i,
-                        speed,
-                        limit,
-                        predicted_speed: (p.velocity[i] - self.du[i]).norm(),
-                        correction_speed: self.du[i].norm(),
-                        nearest_over_l0: nearest / cfg.l0,
-                        free_surface: self.surface.get(i).copied().unwrap_or(false),
-                    });
-                }
-                max_speed = max_speed.max(speed);
-            }
+        if !self.wall_tally.is_empty() {
+            self.gather_wall_forces();
         }
+
+        // 9. checks (sequential: the first offending particle is reported).
+        let max_speed = check_state(
+            p,
+            &CheckInput {
+                step: self.step,
+                limit: cfg.runaway_courant * cfg.l0 / dt,
+                l0: cfg.l0,
+                du: &self.correction.du,
+                surface: &self.surface,
+                list: self.neighbors.last_current(),
+            },
+        )?;
         self.time += dt;
         self.step += 1;
         let t_end = Instant::now();

@@ -74,40 +74,32 @@ impl ToolConfig {
                 ),
             ));
         }
+        // The tip against the root: equal for a cylinder, at most the root for a cone.
+        let (tip, root) = (t.probe_tip_diameter_mm, t.probe_diameter_mm);
+        let tip_hint = match t.probe {
+            ProbeKind::Cylindrical if tip != root => Some(format!(
+                "a cylindrical probe has probe_tip_diameter_mm = probe_diameter_mm ({}); use probe = \"conical\" for a tapered one",
+                short(root)
+            )),
+            ProbeKind::Conical if tip > root => Some(format!(
+                "a conical probe narrows toward the tip: give at most probe_diameter_mm = {}",
+                short(root)
+            )),
+            _ => None,
+        };
+        if let Some(hint) = tip_hint {
+            return Err(FswError::key("tool.probe_tip_diameter_mm", tip, hint));
+        }
         let probe = match t.probe {
-            ProbeKind::Cylindrical => {
-                if t.probe_tip_diameter_mm != t.probe_diameter_mm {
-                    return Err(FswError::key(
-                        "tool.probe_tip_diameter_mm",
-                        t.probe_tip_diameter_mm,
-                        format!(
-                            "a cylindrical probe has probe_tip_diameter_mm = probe_diameter_mm ({}); use probe = \"conical\" for a tapered one",
-                            short(t.probe_diameter_mm)
-                        ),
-                    ));
-                }
-                AnyProbe::Cylindrical(CylindricalProbe::new(
-                    0.5 * t.probe_diameter_mm * MM,
-                    t.probe_length_mm * MM,
-                )?)
-            }
-            ProbeKind::Conical => {
-                if t.probe_tip_diameter_mm > t.probe_diameter_mm {
-                    return Err(FswError::key(
-                        "tool.probe_tip_diameter_mm",
-                        t.probe_tip_diameter_mm,
-                        format!(
-                            "a conical probe narrows toward the tip: give at most probe_diameter_mm = {}",
-                            short(t.probe_diameter_mm)
-                        ),
-                    ));
-                }
-                AnyProbe::Conical(ConicalProbe::new(
-                    0.5 * t.probe_diameter_mm * MM,
-                    0.5 * t.probe_tip_diameter_mm * MM,
-                    t.probe_length_mm * MM,
-                )?)
-            }
+            ProbeKind::Cylindrical => AnyProbe::Cylindrical(CylindricalProbe::new(
+                0.5 * root * MM,
+                t.probe_length_mm * MM,
+            )?),
+            ProbeKind::Conical => AnyProbe::Conical(ConicalProbe::new(
+                0.5 * root * MM,
+                0.5 * tip * MM,
+                t.probe_length_mm * MM,
+            )?),
         };
         let shoulder =
             FlatShoulder::new(0.5 * t.shoulder_diameter_mm * MM, t.shoulder_height_mm * MM)?;

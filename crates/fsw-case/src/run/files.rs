@@ -81,39 +81,33 @@ pub(super) fn write_pictures<const D: usize>(
         "temperature, {name}, t = {:.3} s, {phase} ({view})",
         sim.time()
     );
-    render_section(
-        &out_dir.join("temperature.png"),
-        &SectionImage {
-            title: &title_t,
-            positions: &pos,
-            values: sim.temperature(),
-            label: "T (K)",
-            range: None,
-            velocities: None,
-            arrow_every: 1,
-            include: None,
-            axis_labels: labels,
-            colours: Default::default(),
-        },
-        &plane,
-    )?;
+    let temperature = SectionImage {
+        title: &title_t,
+        positions: &pos,
+        values: sim.temperature(),
+        label: "T (K)",
+        range: None,
+        velocities: None,
+        arrow_every: 1,
+        include: None,
+        axis_labels: labels,
+        colours: Default::default(),
+    };
+    render_section(&out_dir.join("temperature.png"), &temperature, &plane)?;
     let title_u = format!(
         "speed and velocity, {name}, t = {:.3} s, {phase} ({view})",
         sim.time()
     );
+    // The speed picture: the temperature picture's section with the speed and its arrows.
     render_section(
         &out_dir.join("speed.png"),
         &SectionImage {
             title: &title_u,
-            positions: &pos,
             values: &speed,
             label: "|u| (m/s)",
-            range: None,
             velocities: Some(&vel),
             arrow_every: if plan { 7 } else { 2 },
-            include: None,
-            axis_labels: labels,
-            colours: Default::default(),
+            ..temperature
         },
         &plane,
     )

@@ -34,6 +34,7 @@ use crate::config::{SceneConfig, SceneKind, ValidatedScene};
 use crate::diagnostics::{DiagnosticProbe, DiagnosticSummary, DIAGNOSTIC_COLUMNS};
 use crate::error::FswError;
 use crate::limits::check_resources;
+use crate::motion::ToolMotion;
 use crate::observers::Observers;
 use crate::output::chart::{line_panels, Axes, Panel, Series};
 use crate::output::{
@@ -42,8 +43,10 @@ use crate::output::{
 };
 use crate::process::Phase;
 use crate::rundir::{self, FAILURE_FRAME, SCENE_FILE, SUMMARY_FILE};
-use crate::scene::{build_plan_view, build_scene, ParticleRole};
-use crate::simulation::{lift, Disc, FswSimulation, HeatSplit, SimError, SimulationState};
+use crate::scene::{build_plan_view, build_scene, ParticleRole, Scene};
+use crate::simulation::{
+    lift, Disc, FswSimulation, HeatSplit, SimError, SimulationState, SurfaceDistance,
+};
 use crate::tool::{Tool, ToolShape};
 use nalgebra::Vector3;
 use std::path::{Path, PathBuf};
@@ -344,23 +347,27 @@ pub fn volume_simulation(scene: &ValidatedScene) -> Result<FswSimulation<3>, Run
         shoulder: scene.tool.shoulder,
         probe: scene.tool.probe,
     });
-    let sim = FswSimulation::<3>::new(
+    coupled_simulation(particles, scene.motion, tool, scene)
+}
+
+/// The coupled simulation of `particles` with the tool `surface` moving by `motion`, at the
+/// scene's spacing, time step, materials and physics, with its temperature-dependent thermal
+/// properties and contact condition applied.
+fn coupled_simulation<const D: usize>(
+    particles: Scene<D>,
+    motion: ToolMotion,
+    surface: Box<dyn SurfaceDistance>,
+    scene: &ValidatedScene,
+) -> Result<FswSimulation<D>, RunError> {
+    let mut sim = FswSimulation::<D>::new(
         particles,
-        scene.motion,
-        tool,
+        motion,
+        surface,
         scene.plate.spacing,
         scene.dt,
         scene.materials.fsw_materials(scene.physics.ambient),
         scene.physics,
     )?;
-    Ok(configure(sim, scene))
-}
-
-/// Applies the scene's temperature-dependent thermal properties and contact condition.
-fn configure<const D: usize>(
-    mut sim: FswSimulation<D>,
-    scene: &ValidatedScene,
-) -> FswSimulation<D> {
     let m = &scene.materials;
     if m.is_temperature_dependent() {
         sim.set_thermal_laws(m.workpiece_thermal.clone(), m.tool_thermal.clone());
@@ -368,7 +375,7 @@ fn configure<const D: usize>(
     if !scene.contact.is_sticking() {
         sim.set_contact_model(scene.contact);
     }
-    sim
+    Ok(sim)
 }
 
 /// The 2-D coupled simulation of a plan-view scene (the slice through the probe: no tilt, no
@@ -383,16 +390,7 @@ pub fn plan_view_simulation(scene: &ValidatedScene) -> Result<FswSimulation<2>, 
     motion.start.z = 0.0;
     let radius = scene.tool.probe.radius_at(0.0);
     let particles = build_plan_view(&scene.plate, radius, &motion, radius)?;
-    let sim = FswSimulation::<2>::new(
-        particles,
-        motion,
-        Box::new(Disc { radius }),
-        scene.plate.spacing,
-        scene.dt,
-        scene.materials.fsw_materials(scene.physics.ambient),
-        scene.physics,
-    )?;
-    Ok(configure(sim, scene))
+    coupled_simulation(particles, motion, Box::new(Disc { radius }), scene)
 }
 
 mod driver;

@@ -10,6 +10,7 @@
 //!   the tool's first layer, and the Coulomb contact state's update for the next step;
 //! - the **heat split** ([`HeatSplit`]): where the generated heat has gone.
 
+use super::loads::current_list;
 use super::{FswSimulation, StepError};
 use crate::contact::{coulomb_state, relaxation, ContactModel};
 use crate::material::ThermalLaw;
@@ -181,12 +182,8 @@ impl<const D: usize> FswSimulation<D> {
         let n = self.particles.len();
         let motion = *self.step.walls.motion();
         let time = self.step.time();
-        let list = self
-            .step
-            .contexts_at(&self.particles.position)?
-            .gradient
-            .list();
         let p = &self.particles;
+        let list = current_list(&self.step, p)?;
         let eta = &self.step.viscous.eta;
         let (eps, is_tool, share) = (&self.epsdot, &self.is_tool, &self.share);
         let ex = &mut self.extras;

@@ -1,10 +1,8 @@
 //! What the tool exerts on the workpiece (force, torque, power) and the energy ledger of a run.
 
-use super::{lift, FswSimulation};
-use mps_kernels::{
-    GradientScheme, LaplacianScheme, MinimumValue, StandardGradient, VariableCoefficientLaplacian,
-};
-use mps_solvers::{ParticleKind, StepError};
+use super::{lift, FswSimulation, Step};
+use mps_kernels::NeighborList;
+use mps_solvers::{ParticleKind, Particles, StepError};
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
@@ -25,12 +23,15 @@ use rayon::prelude::*;
 /// (inertia, `Re << 1` in FSW, and the thread's share of the power are left out).
 ///
 /// **Pair-based** ([`pair_force`](Self::pair_force), [`pair_torque`](Self::pair_torque),
-/// [`pair_power`](Self::pair_power)): the sum of the step's own pair terms between workpiece
-/// particles `i` and tool particles `j`,
-/// `f_ij = V [a_ij (u_j - u_i) - g_ij (P_j - P^_i)]` (`a_ij` the viscous Laplacian
-/// coefficients, `g_ij` the pressure-gradient weights), torque `a . sum (x_j - o) x f_ij`, power
-/// `sum f_ij . u_j` (with [`mps_solvers::ViscousForm::CentralForce`] the viscous part is the central pair
-/// force `(d + 2) a_ij e_ij (e_ij . (u_j - u_i))` the step used). The vector MPS Laplacian does not conserve angular momentum (a rigidly
+/// [`pair_power`](Self::pair_power)): the step's own pair forces between workpiece particles `i`
+/// and tool particles `j`, gathered by the step where it computes them
+/// ([`SemiImplicitStep::wall_forces`](mps_solvers::SemiImplicitStep::wall_forces)):
+/// `F_j = V [sum_i a_ij (u*_j - u*_i) - sum_i g_ij (P_j - P^_i)]` (`a_ij` the viscous Laplacian
+/// coefficients of the prediction at `r^k` with its solution `u*`, `g_ij` the pressure-gradient
+/// weights of the correction at `r*`), force `sum_j F_j`, torque `a . sum_j (x_j - o) x F_j`,
+/// power `sum_j F_j . u_j` (with [`mps_solvers::ViscousForm::CentralForce`] the viscous part is
+/// the central pair force `(d + 2) a_ij e_ij (e_ij . (u_j - u_i))` the step used). The vector
+/// MPS Laplacian does not conserve angular momentum (a
 /// rotating neighbourhood exerts pair forces `a_ij omega a x r_ij` on each particle that cancel
 /// as forces but not as torques), so this torque misses a large part of the transmitted one in
 /// a rotating flow: `docs/fsw.md` measures both against circular Couette flow.
@@ -69,17 +70,25 @@ pub struct EnergyTotals {
 /// Thickness of the shell of the stress-based tool loads, in `l0`.
 const SHELL_LAYERS: f64 = 2.0;
 
+/// The neighbour list of `step`'s contexts at the current positions of `particles` (radius
+/// `r_e + skin`).
+///
+/// # Errors
+/// As `SemiImplicitStep::contexts_at`: the list was updated for other positions.
+pub(super) fn current_list<'s, const D: usize>(
+    step: &'s Step<D>,
+    particles: &'s Particles<D>,
+) -> Result<&'s NeighborList, StepError> {
+    Ok(step.contexts_at(&particles.position)?.gradient.list())
+}
+
 impl<const D: usize> FswSimulation<D> {
     /// The dissipation share `s_i` of every particle: 1 for workpiece particles, 1/2 for wall
     /// particles within `1.5 l0` of a workpiece particle (the first wall layer), 0 otherwise.
     pub(super) fn update_dissipation_share(&mut self) -> Result<(), StepError> {
         let limit2 = (1.5 * self.l0).powi(2);
-        let list = self
-            .step
-            .contexts_at(&self.particles.position)?
-            .gradient
-            .list();
         let p = &self.particles;
+        let list = current_list(&self.step, p)?;
         self.share.par_iter_mut().enumerate().for_each(|(i, s)| {
             *s = if p.kind[i] == ParticleKind::Fluid {
                 1.0
@@ -107,87 +116,65 @@ impl<const D: usize> FswSimulation<D> {
         let delta = SHELL_LAYERS * self.l0;
         let h = 1e-3 * self.l0;
         let p = &self.particles;
-        let ctxs = self.step.contexts_at(&p.position)?;
-        let (ctx_l, ctx_g) = (ctxs.laplacian, ctxs.gradient);
-        let list = ctx_g.list();
-        let visc = VariableCoefficientLaplacian {
-            coefficient: &self.step.viscous.eta,
-        };
-        let grad = MinimumValue(StandardGradient);
-        let form = self.step.viscous.form;
-        let factor = form.coefficient_factor(D);
-        let (is_tool, eta, vgrad) = (&self.is_tool, &self.step.viscous.eta, &self.grad);
+        let (eta, vgrad) = (&self.step.viscous.eta, &self.grad);
         let surface = &*self.surface;
         let distance = |x: &Vector3<f64>| surface.distance(&motion.to_tool(x, t));
         let per_particle: Vec<ToolLoads> = (0..p.len())
             .into_par_iter()
-            .map_init(
-                || (Vec::new(), Vec::new()),
-                |(a, g), i| {
-                    let mut out = ToolLoads::default();
-                    if p.kind[i] != ParticleKind::Fluid {
-                        return out;
+            .map(|i| {
+                let mut out = ToolLoads::default();
+                if p.kind[i] != ParticleKind::Fluid {
+                    return out;
+                }
+                // Stress-based: the shell 0 < d < delta.
+                let x = lift(&p.position[i]);
+                let d = distance(&x);
+                if d > 0.0 && d < delta {
+                    let mut nu = Vector3::zeros();
+                    for k in 0..D {
+                        let mut e = Vector3::zeros();
+                        e[k] = h;
+                        nu[k] = (distance(&(x + e)) - distance(&(x - e))) / (2.0 * h);
                     }
-                    // Stress-based: the shell 0 < d < delta.
-                    let x = lift(&p.position[i]);
-                    let d = distance(&x);
-                    if d > 0.0 && d < delta {
-                        let mut nu = Vector3::zeros();
-                        for k in 0..D {
-                            let mut e = Vector3::zeros();
-                            e[k] = h;
-                            nu[k] = (distance(&(x + e)) - distance(&(x - e))) / (2.0 * h);
-                        }
-                        if nu.norm() > 0.0 {
-                            let nu = nu.normalize();
-                            let l = &vgrad[i];
-                            let mut sigma = nalgebra::Matrix3::<f64>::zeros();
-                            for r in 0..D {
-                                for c in 0..D {
-                                    sigma[(r, c)] = eta[i] * (l[(r, c)] + l[(c, r)]);
-                                }
-                                sigma[(r, r)] -= p.pressure[i];
+                    if nu.norm() > 0.0 {
+                        let nu = nu.normalize();
+                        let l = &vgrad[i];
+                        let mut sigma = nalgebra::Matrix3::<f64>::zeros();
+                        for r in 0..D {
+                            for c in 0..D {
+                                sigma[(r, c)] = eta[i] * (l[(r, c)] + l[(c, r)]);
                             }
-                            let traction = -(sigma * nu) * (vol / delta);
-                            let r = x - origin;
-                            out.force = traction;
-                            out.torque = axis.cross(&r).dot(&traction);
-                            out.power = motion.rigid_velocity(&x, t).dot(&traction);
+                            sigma[(r, r)] -= p.pressure[i];
                         }
+                        let traction = -(sigma * nu) * (vol / delta);
+                        let r = x - origin;
+                        out.force = traction;
+                        out.torque = axis.cross(&r).dot(&traction);
+                        out.power = motion.rigid_velocity(&x, t).dot(&traction);
                     }
-                    // Pair-based: the step's own pair terms with tool neighbours.
-                    if !list.neighbors(i).iter().any(|&j| is_tool[j as usize]) {
-                        return out;
-                    }
-                    LaplacianScheme::<D>::row_coefficients(&visc, &ctx_l, i, a);
-                    grad.row_weights(&ctx_g, i, g);
-                    let hat = grad.reference_value(&ctx_g, i, &p.pressure);
-                    for ((&j, &aij), gij) in list.neighbors(i).iter().zip(a.iter()).zip(g.iter()) {
-                        let j = j as usize;
-                        if !is_tool[j] {
-                            continue;
-                        }
-                        let du = p.velocity[j] - p.velocity[i];
-                        let rij = p.position[j] - p.position[i];
-                        let viscous = form.pair_projection(&rij, rij.norm(), &du) * (factor * aij);
-                        let fij = lift(&(viscous * vol - gij * ((p.pressure[j] - hat) * vol)));
-                        out.pair_force += fij;
-                        out.pair_torque += (lift(&p.position[j]) - origin).cross(&fij).dot(&axis);
-                        out.pair_power += fij.dot(&lift(&p.velocity[j]));
-                    }
-                    out
-                },
-            )
+                }
+                out
+            })
             .collect();
-        Ok(per_particle
+        let mut loads = per_particle
             .iter()
             .fold(ToolLoads::default(), |acc, l| ToolLoads {
                 force: acc.force + l.force,
                 torque: acc.torque + l.torque,
                 power: acc.power + l.power,
-                pair_force: acc.pair_force + l.pair_force,
-                pair_torque: acc.pair_torque + l.pair_torque,
-                pair_power: acc.pair_power + l.pair_power,
-            }))
+                ..ToolLoads::default()
+            });
+        // Pair-based: the pair forces the step recorded for the tool particles, in particle
+        // order.
+        for (j, f) in self.step.wall_forces().iter().enumerate() {
+            if !self.is_tool[j] {
+                continue;
+            }
+            let f = lift(f);
+            loads.pair_force += f;
+            loads.pair_torque += (lift(&p.position[j]) - origin).cross(&f).dot(&axis);
+            loads.pair_power += f.dot(&lift(&p.velocity[j]));
+        }
+        Ok(loads)
     }
 }

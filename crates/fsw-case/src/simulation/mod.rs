@@ -52,6 +52,7 @@ mod heat;
 pub mod kinematics;
 mod loads;
 mod physics;
+mod report;
 pub mod state;
 pub mod surface;
 
@@ -60,6 +61,7 @@ pub use extras::HeatSplit;
 pub use kinematics::{lift, project, ToolKinematics};
 pub use loads::{EnergyTotals, ToolLoads};
 pub use physics::{default_regularisation, FswPhysics, FswPressureSource};
+pub use report::{FswStageSeconds, FswStepReport};
 pub use state::{NonFiniteValue, SimulationState};
 pub use surface::{Disc, SurfaceDistance};
 
@@ -71,60 +73,15 @@ use mps_kernels::{
     equivalent_strain_rates, velocity_gradient, CorrectedGradient, InverseDistance, MinimumValue,
     StandardGradient,
 };
-use mps_solvers::heat::{HeatSettings, HeatSolver, HeatStats, ThermalParticles};
+use mps_solvers::heat::{HeatSettings, HeatSolver, ThermalParticles};
 use mps_solvers::linear::{make_solver, LinearSolver, SolverSettings};
 use mps_solvers::CarriedFields;
 use mps_solvers::{
     ImplicitViscosity, ParticleKind, Particles, SemiImplicitStep, StepConfig, StepError,
-    StepReport, TimeStepControl,
+    TimeStepControl,
 };
 use nalgebra::{SMatrix, SVector};
 use rayon::prelude::*;
-
-/// What one coupled step did.
-#[derive(Debug, Clone, PartialEq)]
-pub struct FswStepReport {
-    /// The MPS step (time, solver statistics).
-    pub mps: StepReport,
-    /// The heat step, when heat is on.
-    pub heat: Option<HeatStats>,
-    /// Loads of the tool on the workpiece.
-    pub loads: ToolLoads,
-    /// Viscous dissipation `sum_i s_i 3 eta_i epsdot_i^2 V` (W): workpiece particles
-    /// (`s_i = 1`) and the half cells of the first wall layer (`s_i = 1/2`, see the
-    /// [module docs](self)).
-    pub dissipation: f64,
-    /// The first wall layer's share of [`dissipation`](Self::dissipation) (W).
-    pub interface_dissipation: f64,
-    /// Plastic heat released `sum_i Q_i V` (W; 0 with heat off).
-    pub plastic_heat: f64,
-    /// Conduction from the workpiece into the tool `sum_{i tool, j not} a_ij (T_j - T_i) V` (W).
-    pub heat_into_tool: f64,
-    /// Contact heat released in the tool's first layer (its share of the interface
-    /// dissipation, see the [module docs](self)) (W). The tool gains
-    /// `heat_into_tool + tool_contact_heat` minus its own convective loss.
-    pub tool_contact_heat: f64,
-    /// Convective loss to air and backing plate (W).
-    pub heat_to_air: f64,
-    /// Highest temperature (K).
-    pub peak_temperature: f64,
-    /// Wall-clock seconds of the coupled stages (benchmarks only).
-    pub stages: FswStageSeconds,
-}
-
-/// Wall-clock seconds of the stages of one coupled step (for benchmarks; not part of the
-/// results).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct FswStageSeconds {
-    /// Velocity gradient, strain rate and viscosity at the new positions.
-    pub viscosity: f64,
-    /// Dissipation shares and sums.
-    pub dissipation: f64,
-    /// Tool loads.
-    pub loads: f64,
-    /// Heat step (sources, convection flags, conduction, the tool's share).
-    pub heat: f64,
-}
 
 type Step<const D: usize> = SemiImplicitStep<
     D,
@@ -286,7 +243,7 @@ impl<const D: usize> FswSimulation<D> {
         // The run's energy columns come from the step's own pair forces.
         viscous.energy_audit = true;
         let walls = ToolKinematics::new(motion, &scene.roles);
-        let step = SemiImplicitStep::new(
+        let mut step = SemiImplicitStep::new(
             cfg,
             InverseDistance,
             viscous,
@@ -299,6 +256,8 @@ impl<const D: usize> FswSimulation<D> {
             walls,
         )
         .map_err(|source| SimError::Step { time: 0.0, source })?;
+        // The pair-based tool loads are the step's own pair forces of the tool particles.
+        step.record_wall_forces(Some(&is_tool));
         let heat = if physics.heat {
             let heat_err = |source| SimError::Heat { time: 0.0, source };
             let (k_w, c_w) = materials.workpiece_thermal;

@@ -121,6 +121,11 @@
 //! ```
 
 mod error;
+mod implicit;
+mod rows;
+
+use implicit::MatrixKey;
+use rows::RowRate;
 mod particles;
 
 mod settings;
@@ -129,69 +134,10 @@ pub use error::HeatError;
 pub use particles::ThermalParticles;
 pub use settings::{EnergyLedger, HeatSettings, HeatStats, StepEnergy, TimeScheme};
 
-use crate::linear::{
-    assemble_stencil, dot, make_solver, CsrMatrix, KnownValues, LinearSolver, SolverKind,
-    SolverSettings, StencilRows, UnknownMap,
-};
-use mps_kernels::{filter_within, harmonic_mean, NeighborList, OperatorContext, WeightFunction};
+use crate::linear::{dot, make_solver, CsrMatrix, LinearSolver, SolverKind, SolverSettings};
+use mps_kernels::{OperatorContext, WeightFunction};
 use rayon::prelude::*;
 use std::time::Instant;
-
-/// What the implicit matrix of a step depends on, kept to detect a step that can reuse it.
-#[derive(Debug, Clone, Default, PartialEq)]
-struct MatrixKey {
-    positions: Vec<f64>,
-    offsets: Vec<usize>,
-    indices: Vec<u32>,
-    scalars: [f64; 5],
-    conductivity: Vec<f64>,
-    heat_capacity: Vec<f64>,
-    convection: Vec<f64>,
-    fixed: Vec<bool>,
-}
-
-impl MatrixKey {
-    /// Whether the key equals the one of `ctx`, `p` and `(dt, theta, r_e, lambda, n0)`; when it
-    /// does not,
-    /// it becomes that key (reusing its buffers).
-    fn matches_or_update<const D: usize, W: WeightFunction>(
-        &mut self,
-        ctx: &OperatorContext<'_, D, W>,
-        p: &ThermalParticles,
-        scalars: [f64; 5],
-    ) -> bool {
-        let pos = ctx.positions();
-        let list = ctx.list();
-        let same = self.scalars == scalars
-            && self.positions.len() == pos.len() * D
-            && self
-                .positions
-                .chunks_exact(D)
-                .zip(pos)
-                .all(|(a, x)| a.iter().zip(x.iter()).all(|(u, v)| u == v))
-            && self.offsets == list.offsets()
-            && self.indices == list.indices()
-            && self.conductivity == p.conductivity
-            && self.heat_capacity == p.heat_capacity
-            && self.convection == p.convection
-            && self.fixed == p.fixed;
-        if !same {
-            self.scalars = scalars;
-            self.positions.clear();
-            self.positions
-                .extend(pos.iter().flat_map(|x| x.iter().copied()));
-            self.offsets.clear();
-            self.offsets.extend_from_slice(list.offsets());
-            self.indices.clear();
-            self.indices.extend_from_slice(list.indices());
-            self.conductivity.clone_from(&p.conductivity);
-            self.heat_capacity.clone_from(&p.heat_capacity);
-            self.convection.clone_from(&p.convection);
-            self.fixed.clone_from(&p.fixed);
-        }
-        same
-    }
-}
 
 /// Heat-conduction solver over a fixed set of particles (whose positions may move between
 /// steps: every step re-evaluates the stencil on the context it is given).
@@ -221,48 +167,6 @@ impl std::fmt::Debug for HeatSolver {
             .field("linear", &self.linear.name())
             .field("ledger", &self.ledger)
             .finish()
-    }
-}
-
-/// Per-row results of the rate evaluation.
-#[derive(Clone, Copy, Default)]
-struct RowRate {
-    /// `R_i(T^n)`, W/m^3.
-    rate: f64,
-    /// `sum_{j fixed} a_ij (T_j - T_i)`, W/m^3.
-    fixed: f64,
-    /// `sum_{j fixed} a_ij`, W/(m^3 K).
-    fixed_coeff: f64,
-    /// `S_i = sum_j a_ij`, W/(m^3 K).
-    coupling: f64,
-    /// For a tallied row: `sum_{j not tallied} a_ij (T_j - T_i)`, W/m^3 (else 0).
-    tally_inflow: f64,
-}
-
-/// The heat stencil of the implicit schemes for the increment `dT`:
-/// `d_i = C_i / dt + theta g_i`, `c_ij = theta a_ij` with `a_ij = (2d/(lambda n0)) k_ij w_ij`.
-struct HeatRows<'a, const D: usize, W: WeightFunction> {
-    ctx: &'a OperatorContext<'a, D, W>,
-    p: &'a ThermalParticles,
-    dt: f64,
-    theta: f64,
-    g_scale: f64,
-    factor: f64,
-}
-
-impl<const D: usize, W: WeightFunction> StencilRows for HeatRows<'_, D, W> {
-    #[inline]
-    fn diagonal(&self, i: usize) -> f64 {
-        self.p.heat_capacity[i] / self.dt + self.theta * self.p.convection[i] * self.g_scale
-    }
-    #[inline]
-    fn participates(&self, _j: usize) -> bool {
-        true
-    }
-    #[inline]
-    fn coefficient(&self, i: usize, j: usize, r: f64) -> f64 {
-        let k = &self.p.conductivity;
-        self.theta * self.factor * harmonic_mean(k[i], k[j]) * self.ctx.pair_weight(r)
     }
 }
 
@@ -557,186 +461,6 @@ impl HeatSolver {
             });
         }
         Ok(())
-    }
-
-    /// `R_i(T)`, the fixed-neighbour terms, `S_i` and the tally of every row into
-    /// `self.rows` (zero for fixed rows), in one pass over the pairs with the harmonic-mean
-    /// conductivity `a_ij = (2d/(lambda n0)) k_ij w_ij`.
-    fn fill_rows<const D: usize, W: WeightFunction>(
-        &mut self,
-        ctx: &OperatorContext<'_, D, W>,
-        t: &[f64],
-    ) {
-        let p = &self.particles;
-        let g_scale = 1.0 / self.l0;
-        let factor = 2.0 * D as f64 / (ctx.lambda() * ctx.n0());
-        let tally = &self.tally;
-        self.rows.clear();
-        self.rows.resize(t.len(), RowRate::default());
-        self.rows
-            .par_iter_mut()
-            .with_min_len(256)
-            .enumerate()
-            .for_each(|(i, out)| {
-                if p.fixed[i] {
-                    return;
-                }
-                let (ti, ki) = (t[i], p.conductivity[i]);
-                let tallied = tally.get(i).copied().unwrap_or(false);
-                let mut r = RowRate::default();
-                let mut cond = 0.0;
-                for pair in ctx.pairs(i) {
-                    if pair.w <= 0.0 {
-                        continue;
-                    }
-                    let j = pair.j;
-                    let a = factor * harmonic_mean(ki, p.conductivity[j]) * pair.w;
-                    let flux = a * (t[j] - ti);
-                    cond += flux;
-                    r.coupling += a;
-                    if p.fixed[j] {
-                        r.fixed += flux;
-                        r.fixed_coeff += a;
-                    }
-                    if tallied && !tally[j] {
-                        r.tally_inflow += flux;
-                    }
-                }
-                r.rate =
-                    cond + p.source[i] - p.convection[i] * g_scale * (ti - p.ambient_temperature);
-                *out = r;
-            });
-    }
-
-    /// `max_i (S_i + g_i) / C_i` over unknown particles (1/s) of the rows in `self.rows`.
-    fn max_rate(&self) -> f64 {
-        let p = &self.particles;
-        let g_scale = 1.0 / self.l0;
-        self.rows
-            .par_iter()
-            .enumerate()
-            .map(|(i, r)| {
-                if p.fixed[i] {
-                    0.0
-                } else {
-                    (r.coupling + p.convection[i] * g_scale) / p.heat_capacity[i]
-                }
-            })
-            .reduce(|| 0.0, f64::max)
-    }
-
-    /// [`max_rate`](Self::max_rate) of a configuration, without touching the solver's state
-    /// (the temperature does not enter the coupling).
-    fn max_rate_of<const D: usize, W: WeightFunction>(
-        &self,
-        ctx: &OperatorContext<'_, D, W>,
-    ) -> f64 {
-        let p = &self.particles;
-        let g_scale = 1.0 / self.l0;
-        let factor = 2.0 * D as f64 / (ctx.lambda() * ctx.n0());
-        (0..ctx.len())
-            .into_par_iter()
-            .map(|i| {
-                if p.fixed[i] {
-                    return 0.0;
-                }
-                let ki = p.conductivity[i];
-                let s: f64 = ctx
-                    .pairs(i)
-                    .filter(|q| q.w > 0.0)
-                    .map(|q| factor * harmonic_mean(ki, p.conductivity[q.j]) * q.w)
-                    .sum();
-                (s + p.convection[i] * g_scale) / p.heat_capacity[i]
-            })
-            .reduce(|| 0.0, f64::max)
-    }
-
-    /// Solves the increment system of the theta scheme into `self.increment` (zero for fixed
-    /// particles); returns (iterations, relative residual).
-    fn implicit_increment<const D: usize, W: WeightFunction>(
-        &mut self,
-        ctx: &OperatorContext<'_, D, W>,
-        dt: f64,
-        theta: f64,
-    ) -> Result<(usize, f64, bool), HeatError> {
-        let p = &self.particles;
-        let n = p.len();
-        let map = UnknownMap::from_fn(n, |i| !p.fixed[i])?;
-        // Nothing the matrix depends on changed: keep it and the solver's set-up.
-        let scalars = [dt, theta, ctx.r_e(), ctx.lambda(), ctx.n0()];
-        let same = self.key.matches_or_update(ctx, p, scalars);
-        let reuse = same && self.matrix.dim() == map.n_unknowns() && self.matrix.dim() > 0;
-        if reuse {
-            self.rhs.clear();
-            self.rhs
-                .extend(map.particles().iter().map(|&i| self.rows[i as usize].rate));
-            self.x.clear();
-            self.x.resize(map.n_unknowns(), 0.0);
-            if self.increment.len() == n {
-                map.gather(&self.increment, &mut self.x)?;
-            }
-            let stats = self
-                .linear
-                .solve_prepared(&self.matrix, &self.rhs, &mut self.x)?;
-            self.increment.clear();
-            self.increment.resize(n, 0.0);
-            map.scatter(&self.x, &mut self.increment)?;
-            return Ok((stats.iterations, stats.relative_residual, true));
-        }
-        let rows = HeatRows {
-            ctx,
-            p,
-            dt,
-            theta,
-            g_scale: 1.0 / self.l0,
-            factor: 2.0 * D as f64 / (ctx.lambda() * ctx.n0()),
-        };
-        // Pairs with their current distances (filtered here when the context recomputes them).
-        let mut filtered = NeighborList::default();
-        let list = if ctx.uses_stored_distances() {
-            ctx.list()
-        } else {
-            filter_within(ctx.list(), ctx.positions(), ctx.r_e(), &mut filtered);
-            &filtered
-        };
-        self.zeros.clear();
-        self.zeros.resize(n, 0.0);
-        let known = KnownValues {
-            values: &self.zeros,
-            components: 1,
-        };
-        if let Err(e) = assemble_stencil(
-            (&map, None),
-            (list, ctx.r_e()),
-            &rows,
-            known,
-            &mut self.matrix,
-            &mut self.rhs,
-        ) {
-            // The matrix no longer belongs to the key: the next step assembles again.
-            self.key = MatrixKey::default();
-            return Err(e.into());
-        }
-        for (b, &i) in self.rhs.iter_mut().zip(map.particles()) {
-            *b = self.rows[i as usize].rate;
-        }
-        self.x.clear();
-        self.x.resize(map.n_unknowns(), 0.0);
-        // Warm start from the previous increment where the unknown set is unchanged in size.
-        if self.increment.len() == n {
-            map.gather(&self.increment, &mut self.x)?;
-        }
-        let stats = match self.linear.solve(&self.matrix, &self.rhs, &mut self.x) {
-            Ok(stats) => stats,
-            Err(e) => {
-                self.key = MatrixKey::default();
-                return Err(e.into());
-            }
-        };
-        self.increment.clear();
-        self.increment.resize(n, 0.0);
-        map.scatter(&self.x, &mut self.increment)?;
-        Ok((stats.iterations, stats.relative_residual, false))
     }
 }
 

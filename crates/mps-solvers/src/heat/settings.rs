@@ -2,7 +2,7 @@
 
 use super::*;
 
-/// Time discretisation of the heat equation (see the [module docs](self)).
+/// Time discretisation of the heat equation (see the [module docs](crate::heat)).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum TimeScheme {
     /// Forward Euler (`theta = 0`), first order, conditionally stable: refused beyond
@@ -41,7 +41,7 @@ pub struct HeatSettings {
     /// Time scheme.
     pub scheme: TimeScheme,
     /// Bound on the explicit step number `nu = dt max_i (S_i + g_i)/C_i`. Default `1` (the
-    /// monotone limit, which also guarantees stability, see the [module docs](self)); must lie in
+    /// monotone limit, which also guarantees stability, see the [module docs](crate::heat)); must lie in
     /// `(0, 2]`. Above 1 a step is not monotone and may be unstable (on the 2-D lattice with
     /// `r_e = 2.1 l0` from about 1.5).
     pub stability_limit: f64,

@@ -189,40 +189,16 @@ impl UnknownMap {
     }
 
     fn check_lengths(&self, n_particles: usize, n_unknowns: usize) -> Result<(), SolverError> {
-        if n_particles != self.n_particles() {
-            return Err(SolverError::DimensionMismatch {
-                what: "particle field",
-                expected: self.n_particles(),
-                found: n_particles,
-            });
-        }
-        if n_unknowns != self.n_unknowns() {
-            return Err(SolverError::DimensionMismatch {
-                what: "unknown vector",
-                expected: self.n_unknowns(),
-                found: n_unknowns,
-            });
-        }
+        SolverError::check_dimension("particle field", self.n_particles(), n_particles)?;
+        SolverError::check_dimension("unknown vector", self.n_unknowns(), n_unknowns)?;
         Ok(())
     }
 }
 
 /// Checks the particle count and the known-value field.
 fn check_inputs(n_particles: usize, map: &UnknownMap, known: &[f64]) -> Result<(), SolverError> {
-    if map.n_particles() != n_particles {
-        return Err(SolverError::DimensionMismatch {
-            what: "UnknownMap particle count",
-            expected: n_particles,
-            found: map.n_particles(),
-        });
-    }
-    if known.len() != n_particles {
-        return Err(SolverError::DimensionMismatch {
-            what: "known (Dirichlet) values",
-            expected: n_particles,
-            found: known.len(),
-        });
-    }
+    SolverError::check_dimension("UnknownMap particle count", n_particles, map.n_particles())?;
+    SolverError::check_dimension("known (Dirichlet) values", n_particles, known.len())?;
     check_index_range(map.n_unknowns())
 }
 
@@ -312,13 +288,11 @@ where
     I: IntoIterator<Item = (usize, f64)>,
 {
     check_inputs(map.n_particles(), map, known_values)?;
-    if matrix.dim() != map.n_unknowns() {
-        return Err(SolverError::DimensionMismatch {
-            what: "matrix dimension (n_unknowns)",
-            expected: map.n_unknowns(),
-            found: matrix.dim(),
-        });
-    }
+    SolverError::check_dimension(
+        "matrix dimension (n_unknowns)",
+        map.n_unknowns(),
+        matrix.dim(),
+    )?;
     matrix.refill_rows(rhs, |u, buf| fill_row(map, known_values, &row_fn, u, buf))
 }
 
@@ -335,13 +309,7 @@ where
     I: IntoIterator<Item = (usize, f64)>,
 {
     check_inputs(map.n_particles(), map, known_values)?;
-    if rhs.len() != map.n_unknowns() {
-        return Err(SolverError::DimensionMismatch {
-            what: "right-hand side",
-            expected: map.n_unknowns(),
-            found: rhs.len(),
-        });
-    }
+    SolverError::check_dimension("right-hand side", map.n_unknowns(), rhs.len())?;
     rhs.par_iter_mut()
         .with_min_len(256)
         .enumerate()

@@ -3,10 +3,9 @@
 use super::dot::{axpy, axpy_norm2, bicgstab_direction, dot_unchecked, residual_from_product};
 use super::precond::{Identity, Jacobi, Preconditioner};
 use super::solver::{
-    check_dims, ensure_len, first_non_finite, ready_preconditioner, reported_tolerance, rhs_norm,
+    begin_krylov, ensure_len, first_non_finite, preconditioned_name, reported_tolerance,
 };
 use super::{BreakdownKind, LinearOperator, LinearSolver, SolveStats, SolverError, SolverSettings};
-use std::time::Instant;
 
 /// Right-preconditioned BiCGStab (van der Vorst 1992) with preconditioner `P`, for general
 /// (non-symmetric) non-singular `A`, e.g. convection-diffusion or non-symmetric MPS stencils.
@@ -61,28 +60,19 @@ impl<P: Preconditioner> BiCgStab<P> {
     }
 }
 
-impl BiCgStab<Jacobi> {
-    /// Jacobi-preconditioned BiCGStab.
-    pub fn jacobi(settings: SolverSettings) -> Self {
-        Self::new(settings, Jacobi::new())
-    }
-}
-
-impl BiCgStab<Identity> {
-    /// Unpreconditioned BiCGStab.
-    pub fn plain(settings: SolverSettings) -> Self {
-        Self::new(settings, Identity::default())
-    }
-}
+preconditioned_constructors!(BiCgStab, "BiCGStab");
 
 impl<P: Preconditioner> LinearSolver for BiCgStab<P> {
     fn name(&self) -> &'static str {
-        match self.precond.name() {
-            "jacobi" => "bicgstab-jacobi",
-            "ic0" => "bicgstab-ic0",
-            "identity" => "bicgstab",
-            _ => "bicgstab-preconditioned",
-        }
+        preconditioned_name(
+            [
+                "bicgstab-jacobi",
+                "bicgstab-ic0",
+                "bicgstab",
+                "bicgstab-preconditioned",
+            ],
+            self.precond.name(),
+        )
     }
 
     fn prepare(&mut self, op: &dyn LinearOperator) -> Result<(), SolverError> {
@@ -95,22 +85,25 @@ impl<P: Preconditioner> LinearSolver for BiCgStab<P> {
         b: &[f64],
         x: &mut [f64],
     ) -> Result<SolveStats, SolverError> {
-        let start = Instant::now();
-        let n = check_dims(op, b, x)?;
-        ready_preconditioner(op, n, &self.settings, &mut self.precond)?;
-        let Some(b_norm) = rhs_norm(b, x)? else {
-            return Ok(SolveStats::trivial(start));
+        let Some(run) = begin_krylov(op, b, x, &self.settings, &mut self.precond)? else {
+            return Ok(SolveStats::default());
         };
-        let thr = self.settings.threshold(b_norm);
-        let stats = |it: usize, rr: f64| SolveStats {
-            iterations: it,
-            relative_residual: rr.sqrt() / b_norm,
-            seconds: start.elapsed().as_secs_f64(),
-        };
+        let (start, n, b_norm, thr) = (run.start, run.n, run.b_norm, run.threshold);
+        let stats = |it: usize, rr: f64| run.stats(it, rr);
         let breakdown = |kind: BreakdownKind, it: usize, rr: f64| SolverError::Breakdown {
             kind,
             iterations: it,
             relative_residual: rr.sqrt() / b_norm,
+        };
+        // A scalar the iteration divides by: finite and non-zero, else a breakdown of `kind`.
+        let divisor = |value: f64, kind: BreakdownKind, it: usize, rr: f64| {
+            if !value.is_finite() {
+                Err(breakdown(BreakdownKind::NonFinite, it, rr))
+            } else if value == 0.0 {
+                Err(breakdown(kind, it, rr))
+            } else {
+                Ok(value)
+            }
         };
         for w in [
             &mut self.r,
@@ -147,13 +140,7 @@ impl<P: Preconditioner> LinearSolver for BiCgStab<P> {
         let mut fresh = true;
         let (mut rho_old, mut alpha, mut omega) = (1.0f64, 1.0f64, 1.0f64);
         for it in 1..=self.settings.max_iterations {
-            let rho = dot_unchecked(r_hat, r);
-            if !rho.is_finite() {
-                return Err(breakdown(BreakdownKind::NonFinite, it, rr));
-            }
-            if rho == 0.0 {
-                return Err(breakdown(BreakdownKind::RhoZero, it, rr));
-            }
+            let rho = divisor(dot_unchecked(r_hat, r), BreakdownKind::RhoZero, it, rr)?;
             if fresh {
                 p.copy_from_slice(r);
                 fresh = false;
@@ -163,13 +150,12 @@ impl<P: Preconditioner> LinearSolver for BiCgStab<P> {
             }
             precond.apply(p, y);
             op.apply(y, v);
-            let rv = dot_unchecked(r_hat, v);
-            if !rv.is_finite() {
-                return Err(breakdown(BreakdownKind::NonFinite, it, rr));
-            }
-            if rv == 0.0 {
-                return Err(breakdown(BreakdownKind::AlphaDenominatorZero, it, rr));
-            }
+            let rv = divisor(
+                dot_unchecked(r_hat, v),
+                BreakdownKind::AlphaDenominatorZero,
+                it,
+                rr,
+            )?;
             alpha = rho / rv;
             // s = r - alpha v (in r), x += alpha M^-1 p.
             let ss = axpy_norm2(-alpha, v, r);
@@ -179,13 +165,7 @@ impl<P: Preconditioner> LinearSolver for BiCgStab<P> {
             if !converged {
                 precond.apply(r, y);
                 op.apply(y, t);
-                let tt = dot_unchecked(t, t);
-                if !tt.is_finite() {
-                    return Err(breakdown(BreakdownKind::NonFinite, it, rr));
-                }
-                if tt == 0.0 {
-                    return Err(breakdown(BreakdownKind::OmegaZero, it, rr));
-                }
+                let tt = divisor(dot_unchecked(t, t), BreakdownKind::OmegaZero, it, rr)?;
                 omega = dot_unchecked(t, r) / tt;
                 axpy(omega, y, x);
                 rr = axpy_norm2(-omega, t, r);

@@ -83,18 +83,10 @@ pub(crate) fn reduce<S: Split, F: Fn(S) -> f64 + Sync>(len: usize, s: S, leaf: &
 
 /// Element-wise kernel over the same tree (no result): `leaf` is applied to every block.
 pub(crate) fn for_each<S: Split, F: Fn(S) + Sync>(len: usize, s: S, leaf: &F) {
-    if len <= BLOCK {
-        return leaf(s);
-    }
-    let blocks = len.div_ceil(BLOCK);
-    let mid = (blocks / 2) * BLOCK;
-    let (a, b) = s.split(mid);
-    if blocks >= 2 * PAR_BLOCKS {
-        rayon::join(|| for_each(mid, a, leaf), || for_each(len - mid, b, leaf));
-    } else {
-        for_each(mid, a, leaf);
-        for_each(len - mid, b, leaf);
-    }
+    reduce(len, s, &|block| {
+        leaf(block);
+        0.0
+    });
 }
 
 /// Sequential dot product of one block with four interleaved accumulators, combined as
@@ -147,13 +139,7 @@ pub(crate) fn dot_unchecked(x: &[f64], y: &[f64]) -> f64 {
 ///
 /// Returns [`SolverError::DimensionMismatch`] when the lengths differ.
 pub fn dot(x: &[f64], y: &[f64]) -> Result<f64, SolverError> {
-    if x.len() != y.len() {
-        return Err(SolverError::DimensionMismatch {
-            what: "dot product operands",
-            expected: x.len(),
-            found: y.len(),
-        });
-    }
+    SolverError::check_dimension("dot product operands", x.len(), y.len())?;
     Ok(dot_unchecked(x, y))
 }
 

@@ -172,3 +172,22 @@ pub enum SolverError {
         message: String,
     },
 }
+
+impl SolverError {
+    /// `Ok` when `found == expected`, else [`SolverError::DimensionMismatch`] naming `what`.
+    pub(crate) fn check_dimension(
+        what: &'static str,
+        expected: usize,
+        found: usize,
+    ) -> Result<(), SolverError> {
+        if found == expected {
+            Ok(())
+        } else {
+            Err(SolverError::DimensionMismatch {
+                what,
+                expected,
+                found,
+            })
+        }
+    }
+}

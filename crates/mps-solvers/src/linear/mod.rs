@@ -33,6 +33,34 @@
 //! # Ok::<(), mps_solvers::linear::SolverError>(())
 //! ```
 
+/// The constructors of a Krylov solver type `$solver<P>` by preconditioner: `jacobi` (Jacobi),
+/// `plain` (none) and, with `ic0` listed, `ic0` (IC(0), which needs an assembled
+/// [`CsrMatrix`]); `$method` names the method in their docs.
+macro_rules! preconditioned_constructors {
+    ($solver:ident, $method:literal $(, $ic0:ident)?) => {
+        impl $solver<Jacobi> {
+            #[doc = concat!("Jacobi-preconditioned ", $method, ".")]
+            pub fn jacobi(settings: SolverSettings) -> Self {
+                Self::new(settings, Jacobi::new())
+            }
+        }
+        impl $solver<Identity> {
+            #[doc = concat!("Unpreconditioned ", $method, ".")]
+            pub fn plain(settings: SolverSettings) -> Self {
+                Self::new(settings, Identity::default())
+            }
+        }
+        $(
+            impl $solver<Ic0> {
+                #[doc = concat!("IC(0)-preconditioned ", $method, " (needs an assembled [`CsrMatrix`](crate::linear::CsrMatrix)).")]
+                pub fn $ic0(settings: SolverSettings) -> Self {
+                    Self::new(settings, Ic0::new())
+                }
+            }
+        )?
+    };
+}
+
 mod assemble;
 mod bicgstab;
 mod csr;

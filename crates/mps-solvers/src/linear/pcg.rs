@@ -4,8 +4,8 @@ use super::dot::{cg_update, dot_unchecked, residual_from_product, xpby};
 use super::multi::{self, MAX_K};
 use super::precond::{Identity, Jacobi, Preconditioner};
 use super::solver::{
-    check_dims, check_multi_dims, ensure_len, first_non_finite, ready_preconditioner,
-    reported_tolerance, rhs_norm,
+    begin_krylov, check_multi_dims, ensure_len, first_non_finite, preconditioned_name,
+    ready_preconditioner, reported_tolerance,
 };
 use super::Ic0;
 use super::{LinearOperator, LinearSolver, SolveStats, SolverError, SolverSettings};
@@ -64,35 +64,11 @@ impl<P: Preconditioner> Pcg<P> {
     }
 }
 
-impl Pcg<Jacobi> {
-    /// Jacobi-preconditioned CG.
-    pub fn jacobi(settings: SolverSettings) -> Self {
-        Self::new(settings, Jacobi::new())
-    }
-}
-
-impl Pcg<Ic0> {
-    /// IC(0)-preconditioned CG (needs an assembled [`CsrMatrix`](super::CsrMatrix)).
-    pub fn ic0(settings: SolverSettings) -> Self {
-        Self::new(settings, Ic0::new())
-    }
-}
-
-impl Pcg<Identity> {
-    /// Unpreconditioned CG.
-    pub fn plain(settings: SolverSettings) -> Self {
-        Self::new(settings, Identity::default())
-    }
-}
+preconditioned_constructors!(Pcg, "CG", ic0);
 
 impl<P: Preconditioner> LinearSolver for Pcg<P> {
     fn name(&self) -> &'static str {
-        match self.precond.name() {
-            "jacobi" => "pcg-jacobi",
-            "ic0" => "pcg-ic0",
-            "identity" => "cg",
-            _ => "pcg",
-        }
+        preconditioned_name(["pcg-jacobi", "pcg-ic0", "cg", "pcg"], self.precond.name())
     }
 
     fn prepare(&mut self, op: &dyn LinearOperator) -> Result<(), SolverError> {
@@ -105,18 +81,11 @@ impl<P: Preconditioner> LinearSolver for Pcg<P> {
         b: &[f64],
         x: &mut [f64],
     ) -> Result<SolveStats, SolverError> {
-        let start = Instant::now();
-        let n = check_dims(op, b, x)?;
-        ready_preconditioner(op, n, &self.settings, &mut self.precond)?;
-        let Some(b_norm) = rhs_norm(b, x)? else {
-            return Ok(SolveStats::trivial(start));
+        let Some(run) = begin_krylov(op, b, x, &self.settings, &mut self.precond)? else {
+            return Ok(SolveStats::default());
         };
-        let thr = self.settings.threshold(b_norm);
-        let stats = |it: usize, rr: f64| SolveStats {
-            iterations: it,
-            relative_residual: rr.sqrt() / b_norm,
-            seconds: start.elapsed().as_secs_f64(),
-        };
+        let (start, n, b_norm, thr) = (run.start, run.n, run.b_norm, run.threshold);
+        let stats = |it: usize, rr: f64| run.stats(it, rr);
         for v in [&mut self.r, &mut self.z, &mut self.p, &mut self.q] {
             ensure_len(v, n);
         }

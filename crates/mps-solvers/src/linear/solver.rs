@@ -108,20 +108,8 @@ pub(crate) fn check_dims(
     x: &[f64],
 ) -> Result<usize, SolverError> {
     let n = op.dim();
-    if b.len() != n {
-        return Err(SolverError::DimensionMismatch {
-            what: "right-hand side b",
-            expected: n,
-            found: b.len(),
-        });
-    }
-    if x.len() != n {
-        return Err(SolverError::DimensionMismatch {
-            what: "solution vector x",
-            expected: n,
-            found: x.len(),
-        });
-    }
+    SolverError::check_dimension("right-hand side b", n, b.len())?;
+    SolverError::check_dimension("solution vector x", n, x.len())?;
     Ok(n)
 }
 
@@ -165,6 +153,62 @@ pub(crate) fn ready_preconditioner<P: super::Preconditioner>(
         precond.setup(op)?;
     }
     Ok(())
+}
+
+/// A single-vector Krylov solve past its input checks ([`begin_krylov`]).
+pub(crate) struct KrylovStart {
+    /// When the solve started.
+    pub start: Instant,
+    /// The dimension.
+    pub n: usize,
+    /// `||b||_2`.
+    pub b_norm: f64,
+    /// The stopping threshold `max(rtol ||b||_2, atol)` on `||r||_2`.
+    pub threshold: f64,
+}
+
+impl KrylovStart {
+    /// The statistics after `iterations` iterations at the squared residual norm `rr`.
+    pub(crate) fn stats(&self, iterations: usize, rr: f64) -> SolveStats {
+        SolveStats {
+            iterations,
+            relative_residual: rr.sqrt() / self.b_norm,
+            seconds: self.start.elapsed().as_secs_f64(),
+        }
+    }
+}
+
+/// What every preconditioned single-vector Krylov solve does before its first iteration:
+/// checks the lengths ([`check_dims`]), readies the preconditioner ([`ready_preconditioner`]),
+/// takes the norm of `b` ([`rhs_norm`]) and the stopping threshold. `None` when `b = 0`: `x`
+/// is then set to 0, the exact solution, and the solve is done (0 iterations).
+pub(crate) fn begin_krylov<P: super::Preconditioner>(
+    op: &dyn LinearOperator,
+    b: &[f64],
+    x: &mut [f64],
+    settings: &SolverSettings,
+    precond: &mut P,
+) -> Result<Option<KrylovStart>, SolverError> {
+    let start = Instant::now();
+    let n = check_dims(op, b, x)?;
+    ready_preconditioner(op, n, settings, precond)?;
+    Ok(rhs_norm(b, x)?.map(|b_norm| KrylovStart {
+        start,
+        n,
+        b_norm,
+        threshold: settings.threshold(b_norm),
+    }))
+}
+
+/// The report name of a Krylov method by its preconditioner's name: `names` are those with
+/// Jacobi, IC(0), none, and any other preconditioner.
+pub(crate) fn preconditioned_name(names: [&'static str; 4], precond: &str) -> &'static str {
+    match precond {
+        "jacobi" => names[0],
+        "ic0" => names[1],
+        "identity" => names[2],
+        _ => names[3],
+    }
 }
 
 /// Resizes a workspace vector to `n` (allocating only when `n` grows beyond its capacity).

@@ -121,20 +121,8 @@ pub fn assemble_stencil<S: StencilRows>(
     let (known, k) = (known.values, known.components);
     let columns = columns.unwrap_or(map.unknown_table());
     let n = map.n_particles();
-    if columns.len() != n {
-        return Err(SolverError::DimensionMismatch {
-            what: "column table",
-            expected: n,
-            found: columns.len(),
-        });
-    }
-    if list.len() != n {
-        return Err(SolverError::DimensionMismatch {
-            what: "neighbour list rows",
-            expected: n,
-            found: list.len(),
-        });
-    }
+    SolverError::check_dimension("column table", n, columns.len())?;
+    SolverError::check_dimension("neighbour list rows", n, list.len())?;
     if k == 0 || known.len() != n * k {
         return Err(SolverError::DimensionMismatch {
             what: "known (Dirichlet) values, k per particle",

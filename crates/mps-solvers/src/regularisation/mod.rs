@@ -61,31 +61,33 @@ pub struct RegularisationInput<'s, W> {
 }
 
 impl<W: WeightFunction> RegularisationInput<'_, W> {
-    /// The operator context of the gradient radius at `positions`.
-    pub fn gradient_context<'p, const D: usize>(
+    /// The operator context of the radius and lattice constants `(r_e, c)` at `positions`.
+    fn context<'p, const D: usize>(
         &'p self,
         positions: &'p [SVector<f64, D>],
+        (r_e, c): (f64, LatticeConstants),
     ) -> Result<OperatorContext<'p, D, W>, StepError> {
         Ok(OperatorContext::new(
             positions,
             self.list,
             self.weight,
-            self.gradient.0,
-            self.gradient.1,
+            r_e,
+            c,
         )?)
+    }
+    /// The operator context of the gradient radius at `positions`.
+    pub fn gradient_context<'p, const D: usize>(
+        &'p self,
+        positions: &'p [SVector<f64, D>],
+    ) -> Result<OperatorContext<'p, D, W>, StepError> {
+        self.context(positions, self.gradient)
     }
     /// The operator context of the number-density radius at `positions`.
     pub fn density_context<'p, const D: usize>(
         &'p self,
         positions: &'p [SVector<f64, D>],
     ) -> Result<OperatorContext<'p, D, W>, StepError> {
-        Ok(OperatorContext::new(
-            positions,
-            self.list,
-            self.weight,
-            self.density.0,
-            self.density.1,
-        )?)
+        self.context(positions, self.density)
     }
 }
 

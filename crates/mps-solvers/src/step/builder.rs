@@ -78,137 +78,26 @@ impl<const D: usize> DefaultStep<D> {
     }
 }
 
+/// A typestate setter of [`StepBuilder`] with the doc line `$doc`: `$part` is replaced by a value
+/// of the new type parameter `$new`; the `$keep` parts move over unchanged.
+macro_rules! part_setter {
+    ($doc:literal $part:ident<$new:ident: $bound:path> -> <$($ty:ident),*> keeps $($keep:ident),*) => {
+        #[doc = $doc]
+        pub fn $part<$new: $bound>(self, $part: $new) -> StepBuilder<D, $($ty),*> {
+            let Self { $($keep,)* .. } = self;
+            StepBuilder { $part, $($keep),* }
+        }
+    };
+}
+
+#[rustfmt::skip]
 impl<const D: usize, W, V, S, G, L, M> StepBuilder<D, W, V, S, G, L, M> {
-    /// With another weight function.
-    pub fn weight<W2: WeightFunction>(self, weight: W2) -> StepBuilder<D, W2, V, S, G, L, M> {
-        let Self {
-            config,
-            viscous,
-            source,
-            gradient,
-            solver,
-            walls,
-            ..
-        } = self;
-        StepBuilder {
-            config,
-            weight,
-            viscous,
-            source,
-            gradient,
-            solver,
-            walls,
-        }
-    }
-    /// With a viscous term (explicit or implicit).
-    pub fn viscous<V2: ViscousTerm<D>>(self, viscous: V2) -> StepBuilder<D, W, V2, S, G, L, M> {
-        let Self {
-            config,
-            weight,
-            source,
-            gradient,
-            solver,
-            walls,
-            ..
-        } = self;
-        StepBuilder {
-            config,
-            weight,
-            viscous,
-            source,
-            gradient,
-            solver,
-            walls,
-        }
-    }
-    /// With another pressure source (a `Box<dyn PressureSource + Send>` chooses at run time).
-    pub fn source<S2: PressureSource>(self, source: S2) -> StepBuilder<D, W, V, S2, G, L, M> {
-        let Self {
-            config,
-            weight,
-            viscous,
-            gradient,
-            solver,
-            walls,
-            ..
-        } = self;
-        StepBuilder {
-            config,
-            weight,
-            viscous,
-            source,
-            gradient,
-            solver,
-            walls,
-        }
-    }
-    /// With another gradient scheme for the pressure correction.
-    pub fn gradient<G2: GradientScheme<D>>(
-        self,
-        gradient: G2,
-    ) -> StepBuilder<D, W, V, S, G2, L, M> {
-        let Self {
-            config,
-            weight,
-            viscous,
-            source,
-            solver,
-            walls,
-            ..
-        } = self;
-        StepBuilder {
-            config,
-            weight,
-            viscous,
-            source,
-            gradient,
-            solver,
-            walls,
-        }
-    }
-    /// With another linear solver for the pressure equation (e.g.
-    /// [`make_solver`](crate::linear::make_solver)'s boxed one).
-    pub fn solver<L2: LinearSolver>(self, solver: L2) -> StepBuilder<D, W, V, S, G, L2, M> {
-        let Self {
-            config,
-            weight,
-            viscous,
-            source,
-            gradient,
-            walls,
-            ..
-        } = self;
-        StepBuilder {
-            config,
-            weight,
-            viscous,
-            source,
-            gradient,
-            solver,
-            walls,
-        }
-    }
-    /// With moving walls.
-    pub fn walls<M2: WallMotion<D>>(self, walls: M2) -> StepBuilder<D, W, V, S, G, L, M2> {
-        let Self {
-            config,
-            weight,
-            viscous,
-            source,
-            gradient,
-            solver,
-            ..
-        } = self;
-        StepBuilder {
-            config,
-            weight,
-            viscous,
-            source,
-            gradient,
-            solver,
-            walls,
-        }
-    }
+    part_setter!("With another weight function." weight<W2: WeightFunction> -> <W2, V, S, G, L, M> keeps config, viscous, source, gradient, solver, walls);
+    part_setter!("With a viscous term (explicit or implicit)." viscous<V2: ViscousTerm<D>> -> <W, V2, S, G, L, M> keeps config, weight, source, gradient, solver, walls);
+    part_setter!("With another pressure source (a `Box<dyn PressureSource + Send>` chooses at run time)." source<S2: PressureSource> -> <W, V, S2, G, L, M> keeps config, weight, viscous, gradient, solver, walls);
+    part_setter!("With another gradient scheme for the pressure correction." gradient<G2: GradientScheme<D>> -> <W, V, S, G2, L, M> keeps config, weight, viscous, source, solver, walls);
+    part_setter!("With another linear solver for the pressure equation (e.g. [`make_solver`](crate::linear::make_solver)'s boxed one)." solver<L2: LinearSolver> -> <W, V, S, G, L2, M> keeps config, weight, viscous, source, gradient, walls);
+    part_setter!("With moving walls." walls<M2: WallMotion<D>> -> <W, V, S, G, L, M2> keeps config, weight, viscous, source, gradient, solver);
 }
 
 impl<const D: usize, W, V, S, G, L, M> StepBuilder<D, W, V, S, G, L, M>

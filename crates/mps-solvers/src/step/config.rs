@@ -156,3 +156,51 @@ impl<const D: usize> StepConfig<D> {
         self.surface.validate()
     }
 }
+
+/// The highest speed of the fluid particles of `p` (m/s).
+fn max_fluid_speed<const D: usize>(p: &Particles<D>) -> f64 {
+    p.velocity
+        .iter()
+        .zip(&p.kind)
+        .filter(|(_, k)| **k == ParticleKind::Fluid)
+        .map(|(u, _)| u.norm())
+        .fold(0.0, f64::max)
+}
+
+impl<const D: usize> StepConfig<D> {
+    /// The time step (s) for the state `p` by [`TimeStepControl`]: the fixed step (checked
+    /// against `max_courant` when set), or the adaptive `courant l0 / max(u_max, |g| dt_max)`
+    /// clamped to `[dt_min, dt_max]`.
+    pub(super) fn time_step_for(&self, p: &Particles<D>) -> Result<f64, StepError> {
+        let umax = max_fluid_speed(p);
+        match self.time_step {
+            TimeStepControl::Fixed(dt) => {
+                if let Some(cmax) = self.max_courant {
+                    let c = umax * dt / self.l0;
+                    if c > cmax {
+                        return Err(StepError::StabilityLimit {
+                            limit: "CFL (u_max dt / l0)",
+                            value: c,
+                            max: cmax,
+                            hint: "reduce dt or use TimeStepControl::Adaptive".to_string(),
+                        });
+                    }
+                }
+                Ok(dt)
+            }
+            TimeStepControl::Adaptive {
+                courant,
+                dt_min,
+                dt_max,
+            } => {
+                let u = umax.max(self.gravity.norm() * dt_max);
+                let dt = if u > 0.0 {
+                    courant * self.l0 / u
+                } else {
+                    dt_max
+                };
+                Ok(dt.clamp(dt_min, dt_max))
+            }
+        }
+    }
+}

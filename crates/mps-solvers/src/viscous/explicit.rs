@@ -39,22 +39,7 @@ impl ExplicitViscosity {
         }
     }
 
-    /// Uniform dynamic viscosity `eta` (Pa s) on `n` particles.
-    pub fn uniform(n: usize, eta: f64) -> Self {
-        Self::new(vec![eta; n])
-    }
-
-    /// Replaces the viscosity field (Pa s, one per particle).
-    pub fn set_viscosity(&mut self, eta: &[f64]) {
-        self.eta.clear();
-        self.eta.extend_from_slice(eta);
-    }
-
-    /// With periodic images.
-    pub fn with_images(mut self, images: PeriodicImages) -> Self {
-        self.images = Some(images);
-        self
-    }
+    viscosity_field_methods!();
 
     /// With the stability check switched off (`force = true`) or on.
     pub fn forced(mut self, force: bool) -> Self {

@@ -1,5 +1,6 @@
 //! Implicit (theta-scheme) viscosity in its two pair forms, the Laplacian and the central force.
 
+use super::pairs::PredictionPairs;
 use super::*;
 use crate::linear::SetupReuse;
 use mps_kernels::pieces::resize_with_headroom;
@@ -10,89 +11,6 @@ use mps_kernels::pieces::resize_with_headroom;
 /// the velocity scale: far below the discretisation error (percent level) and the 1e-6 level at
 /// which a pressure projection would notice.
 pub const DEFAULT_VISCOUS_TOLERANCE: f64 = 1e-8;
-
-/// Initial guess of the implicit viscous solve.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum ViscousWarmStart {
-    /// The current velocity `u^k`.
-    Current,
-    /// The previous step's predicted velocity `u*^{k-1}` of each particle (the current velocity
-    /// on the first step or when the particle count changed). The default: at large
-    /// `nu dt / l0^2` the prediction is a nearly steady viscous flow that changes little from
-    /// step to step, while `u^k` carries the last pressure correction; on the FSW case this
-    /// saves about 35 % of the iterations (56.6 to 36.7 per step over the first 60 steps of
-    /// Model 1) with the same results.
-    #[default]
-    PreviousPrediction,
-}
-
-/// Discretisation of the viscous term `div(sigma_visc)` of the implicit prediction.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(rename_all = "snake_case")
-)]
-pub enum ViscousForm {
-    /// The MPS Laplacian of every component (Koshizuka & Oka 1996; the paper's scheme):
-    /// `sum_j a_ij (u_j - u_i)`, which approximates `div(eta grad u)`. Pair forces along
-    /// `u_j - u_i` conserve linear momentum but not angular momentum (a rigidly rotating
-    /// neighbourhood is "sheared"), and with a variable viscosity the term
-    /// `grad(u)^T grad(eta)` of the Newtonian stress is missing.
-    #[default]
-    Laplacian,
-    /// The central-force (pair-projected) form
-    /// `(d + 2) sum_j a_ij e_ij (e_ij . (u_j - u_i))`, `e_ij = (x_j - x_i)/|x_j - x_i|`
-    /// (the pair viscous force of Espanol & Revenga 2003 and Monaghan 2005): every pair force acts
-    /// along the line of centres, so angular momentum is conserved and a rigid rotation exerts no
-    /// force. For a smooth field it approximates `div(eta (grad u + grad u^T + (div u) I))`
-    /// (isotropic averages of `e e^T` against `(e . grad u . e) e`: a factor `1/(d+2)` times
-    /// `lap u + 2 grad div u`), i.e. `div(2 eta D)` for incompressible flow: the full Newtonian
-    /// stress with a variable viscosity. The `D` components are coupled: one system of `D n`
-    /// unknowns with `D x D` pair blocks, still symmetric positive definite.
-    CentralForce,
-}
-
-impl ViscousForm {
-    /// The factor on the Laplacian's pair coefficient `a_ij`: 1 for the Laplacian, `d + 2`
-    /// for the central form (`d` the dimension).
-    pub fn coefficient_factor(self, d: usize) -> f64 {
-        match self {
-            Self::Laplacian => 1.0,
-            Self::CentralForce => (d + 2) as f64,
-        }
-    }
-
-    /// The velocity difference `du = u_j - u_i` of a pair as the form's pair force acts on it:
-    /// `du` for the Laplacian, `e_ij (e_ij . du)` for the central form, with
-    /// `e_ij = r_ij / r`, `r_ij = x_j - x_i` and `r = |r_ij|` (m; zero for coincident
-    /// particles, `r = 0`). The viscous pair force is this times
-    /// [`coefficient_factor`](Self::coefficient_factor)` a_ij`, its work rate that force dotted
-    /// with `du`.
-    pub fn pair_projection<const D: usize>(
-        self,
-        r_ij: &SVector<f64, D>,
-        r: f64,
-        du: &SVector<f64, D>,
-    ) -> SVector<f64, D> {
-        match self {
-            Self::Laplacian => *du,
-            Self::CentralForce if r > 0.0 => {
-                let e = r_ij / r;
-                e * e.dot(du)
-            }
-            Self::CentralForce => SVector::zeros(),
-        }
-    }
-
-    /// The form's name as a scene file spells it (`"laplacian"`, `"central_force"`).
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Laplacian => "laplacian",
-            Self::CentralForce => "central_force",
-        }
-    }
-}
 
 /// Implicit (backward Euler) viscosity, the paper's scheme (docs/theory.md, the projection step): for every velocity
 /// component `c`,
@@ -126,6 +44,10 @@ pub struct ImplicitViscosity {
     /// ([`ViscousStats::pair_dissipation`], [`ViscousStats::wall_power`]): one more pass over
     /// the pairs. Off by default.
     pub energy_audit: bool,
+    /// Which fixed particles' pair forces a prediction records (empty: none).
+    wall_tally: Vec<bool>,
+    /// The recorded pair forces (N/m^3), `D` per particle.
+    wall_force: Vec<f64>,
     /// Whether the next prediction may keep the unknown numbering and factorisation of the
     /// last ([`ViscousTerm::allow_preconditioner_reuse`]).
     reuse: SetupReuse,
@@ -173,6 +95,8 @@ impl ImplicitViscosity {
             warm_start: ViscousWarmStart::default(),
             form: ViscousForm::default(),
             energy_audit: false,
+            wall_tally: Vec::new(),
+            wall_force: Vec::new(),
             reuse: SetupReuse::default(),
             kind: SolverKind::default(),
             theta: 1.0,
@@ -191,22 +115,7 @@ impl ImplicitViscosity {
         }
     }
 
-    /// Uniform dynamic viscosity `eta` (Pa s) on `n` particles.
-    pub fn uniform(n: usize, eta: f64) -> Self {
-        Self::new(vec![eta; n])
-    }
-
-    /// Replaces the viscosity field (Pa s, one per particle).
-    pub fn set_viscosity(&mut self, eta: &[f64]) {
-        self.eta.clear();
-        self.eta.extend_from_slice(eta);
-    }
-
-    /// With periodic images.
-    pub fn with_images(mut self, images: PeriodicImages) -> Self {
-        self.images = Some(images);
-        self
-    }
+    viscosity_field_methods!();
 
     /// With another linear solver.
     pub fn with_solver(mut self, kind: SolverKind) -> Self {
@@ -276,7 +185,7 @@ impl ImplicitViscosity {
 }
 
 /// The viscous stencil: `d_i = rho_i / dt`, `c_ij = theta (2d/(lambda n0)) eta_ij w_ij`.
-struct ViscousRows<'a, const D: usize, W: WeightFunction> {
+pub(super) struct ViscousRows<'a, const D: usize, W: WeightFunction> {
     ctx: &'a OperatorContext<'a, D, W>,
     eta: &'a [f64],
     rho: &'a [f64],
@@ -299,59 +208,22 @@ impl<const D: usize, W: WeightFunction> StencilRows for ViscousRows<'_, D, W> {
     }
 }
 
-/// The pair dissipation and the walls' power of a prediction's own pair forces at `u*` (W per
-/// m^D of particle volume, see [`ViscousStats::pair_dissipation`]) over the unknown
-/// `particles`; per unknown in parallel into `energy`, summed in particle order.
-#[allow(clippy::too_many_arguments)]
-fn energy_at_prediction<const D: usize, W: WeightFunction>(
-    energy: &mut Vec<[f64; 2]>,
-    particles: &[u32],
-    (images, form, theta): (Option<&PeriodicImages>, ViscousForm, f64),
-    ctx: &OperatorContext<'_, D, W>,
-    list: &mps_kernels::NeighborList,
-    rows: &ViscousRows<'_, D, W>,
-    fixed: &[bool],
-    u: &[SVector<f64, D>],
-) -> (f64, f64) {
-    let (r_e, x) = (ctx.r_e(), ctx.positions());
-    energy.resize(particles.len(), [0.0; 2]);
-    energy
-        .par_iter_mut()
-        .zip(particles.par_iter())
-        .for_each(|(e, &p)| {
-            let i = p as usize;
-            let (mut phi, mut wall) = (0.0, 0.0);
-            for (&j, &r) in list.neighbors(i).iter().zip(list.neighbor_distances(i)) {
-                let j = j as usize;
-                if r >= r_e {
-                    continue;
-                }
-                let src = resolve(images, fixed, j);
-                let du = u[src] - u[i];
-                // The coefficients carry theta; the pair force on i is c proj(du).
-                let c = rows.coefficient(i, j, r) / theta;
-                let f = form.pair_projection(&(x[j] - x[i]), r, &du) * c;
-                if is_active(images, fixed, src) {
-                    // A pair of unknowns is visited from both ends.
-                    phi += 0.5 * f.dot(&du);
-                } else {
-                    phi += f.dot(&du);
-                    wall += f.dot(&u[src]);
-                }
-            }
-            *e = [phi, wall];
-        });
-    energy
-        .iter()
-        .fold((0.0, 0.0), |(a, b), e| (a + e[0], b + e[1]))
-}
-
 impl<const D: usize> ViscousTerm<D> for ImplicitViscosity {
     /// With `allow`, the next prediction keeps the unknown numbering and the IC(0) factor of
     /// the last one when its unknowns are the same (a stale preconditioner only slows the iteration; the
     /// solve still meets its tolerance on its own matrix).
     fn allow_preconditioner_reuse(&mut self, allow: bool) {
         self.reuse.allow(allow);
+    }
+
+    fn record_wall_forces(&mut self, tally: Option<&[bool]>) {
+        self.wall_tally.clear();
+        self.wall_tally.extend_from_slice(tally.unwrap_or(&[]));
+        self.wall_force.clear();
+    }
+
+    fn wall_forces(&self) -> &[f64] {
+        &self.wall_force
     }
 
     fn predict<W: WeightFunction>(
@@ -554,20 +426,24 @@ impl<const D: usize> ViscousTerm<D> for ImplicitViscosity {
             *ui = new;
         }
         let damping = damping / (2.0 * dt);
+        let pairs = PredictionPairs {
+            images,
+            form: self.form,
+            theta,
+            ctx,
+            list,
+            rows: &rows,
+            fixed,
+            u,
+        };
         let (pair_dissipation, wall_power) = if self.energy_audit {
-            energy_at_prediction(
-                &mut self.energy,
-                map.particles(),
-                (images, self.form, theta),
-                ctx,
-                list,
-                &rows,
-                fixed,
-                u,
-            )
+            pairs.energy(&mut self.energy, map.particles())
         } else {
             (0.0, 0.0)
         };
+        if !self.wall_tally.is_empty() {
+            pairs.wall_forces(&mut self.wall_force, &self.wall_tally)?;
+        }
         if let Some(p) = images {
             p.refresh(fixed, u);
         }

@@ -43,14 +43,40 @@
 //! Morris, Fox & Zhu 1997) and its series solutions.
 
 pub mod channel;
+/// The methods that the viscous terms with a per-particle dynamic viscosity field `eta` (Pa s)
+/// and optional periodic `images` share: `uniform`, `set_viscosity` and `with_images`.
+macro_rules! viscosity_field_methods {
+    () => {
+        /// Uniform dynamic viscosity `eta` (Pa s) on `n` particles.
+        pub fn uniform(n: usize, eta: f64) -> Self {
+            Self::new(vec![eta; n])
+        }
+
+        /// Replaces the viscosity field (Pa s, one per particle).
+        pub fn set_viscosity(&mut self, eta: &[f64]) {
+            self.eta.clear();
+            self.eta.extend_from_slice(eta);
+        }
+
+        /// With periodic images.
+        pub fn with_images(mut self, images: PeriodicImages) -> Self {
+            self.images = Some(images);
+            self
+        }
+    };
+}
+
 mod explicit;
+mod form;
 mod images;
 mod implicit;
+mod pairs;
 
 pub use explicit::ExplicitViscosity;
+pub use form::{ViscousForm, ViscousWarmStart};
 pub use images::PeriodicImages;
 use images::{is_active, resolve};
-pub use implicit::{ImplicitViscosity, ViscousForm, ViscousWarmStart, DEFAULT_VISCOUS_TOLERANCE};
+pub use implicit::{ImplicitViscosity, DEFAULT_VISCOUS_TOLERANCE};
 
 use crate::error::{check_len, StepError};
 use crate::linear::partition::ROWS_PER_SLAB;
@@ -190,6 +216,23 @@ pub trait ViscousTerm<const D: usize> {
     /// terms only, nothing by default).
     fn allow_preconditioner_reuse(&mut self, allow: bool) {
         let _ = allow;
+    }
+
+    /// Sets which fixed particles the next predictions record the viscous pair forces of
+    /// ([`wall_forces`](Self::wall_forces)): `tally[j]` for particle `j`; `None` records
+    /// nothing (the default). Terms without pair forces, and the explicit term, record nothing.
+    fn record_wall_forces(&mut self, tally: Option<&[bool]>) {
+        let _ = tally;
+    }
+
+    /// The viscous pair forces of the last prediction that each recorded fixed particle `j`
+    /// exerted on its free neighbours, as force densities (N/m^3 in 3-D: multiply by the
+    /// particle volume `l0^D` for newtons), `D` values per particle, zero elsewhere:
+    /// `f_j = sum_{i free} a_ij (u*_j - u*_i)` (the central form: its pair force), with the
+    /// coefficients and the positions of the solve and its solution `u*`. Empty when nothing
+    /// is recorded.
+    fn wall_forces(&self) -> &[f64] {
+        &[]
     }
 }
 

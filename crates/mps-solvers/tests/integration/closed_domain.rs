@@ -1,8 +1,7 @@
 //! An incompressible fluid in a closed box has no pressure reference: the step says so (with the
 //! fix) instead of silently setting P = 0 everywhere; with a compressibility it runs.
 
-use mps_kernels::{InverseDistance, MinimumValue, StandardGradient};
-use mps_solvers::linear::{Pcg, SolverSettings};
+use crate::common::plain_step;
 use mps_solvers::*;
 use nalgebra::Vector2;
 
@@ -33,15 +32,7 @@ fn step_with(compressibility: f64, l0: f64) -> Result<StepReport, StepError> {
         TimeStepControl::Fixed(1e-3),
     );
     config.pressure.compressibility = compressibility;
-    let mut step = SemiImplicitStep::new(
-        config,
-        InverseDistance,
-        NoViscosity,
-        NumberDensitySource::default(),
-        MinimumValue(StandardGradient),
-        Pcg::jacobi(SolverSettings::default()),
-        StaticWalls,
-    )?;
+    let mut step = plain_step(config)?;
     let mut p = closed_box(l0);
     step.step(&mut p)
 }

@@ -1,8 +1,40 @@
-//! Test matrices and a dense reference for the linear-solver tests.
+//! Test matrices and a dense reference for the linear-solver tests, and the plainest step.
 #![allow(dead_code)]
 
-use mps_solvers::linear::{assemble, CsrBuilder, CsrMatrix, UnknownMap};
+use mps_kernels::{InverseDistance, MinimumValue, StandardGradient};
+use mps_solvers::linear::{
+    assemble, CsrBuilder, CsrMatrix, Jacobi, Pcg, SolverSettings, UnknownMap,
+};
+use mps_solvers::{
+    NoViscosity, NumberDensitySource, SemiImplicitStep, StaticWalls, StepConfig, StepError,
+};
 use nalgebra::{DMatrix, DVector};
+
+/// The 2-D step of [`plain_step`].
+pub type PlainStep = SemiImplicitStep<
+    2,
+    InverseDistance,
+    NoViscosity,
+    NumberDensitySource,
+    MinimumValue<StandardGradient>,
+    Pcg<Jacobi>,
+    StaticWalls,
+>;
+
+/// The 2-D step of `config` with the plainest parts: inverse-distance weight, no viscosity, the
+/// default number-density source, the minimum-value pressure gradient, Jacobi-PCG with default
+/// settings and static walls.
+pub fn plain_step(config: StepConfig<2>) -> Result<PlainStep, StepError> {
+    SemiImplicitStep::new(
+        config,
+        InverseDistance,
+        NoViscosity,
+        NumberDensitySource::default(),
+        MinimumValue(StandardGradient),
+        Pcg::jacobi(SolverSettings::default()),
+        StaticWalls,
+    )
+}
 
 /// SplitMix64: small deterministic generator for seeded test matrices.
 pub struct Rng(u64);

@@ -2,6 +2,7 @@
 //! hydrostatic column (2-D), dam break against Martin & Moyce (1952) (2-D), typed errors.
 #![allow(clippy::needless_range_loop)]
 
+use crate::common::plain_step;
 use mps_kernels::{InverseDistance, MinimumValue, StandardGradient};
 use mps_solvers::linear::{Pcg, SolverSettings};
 use mps_solvers::*;
@@ -157,16 +158,7 @@ fn dam_break_front_2d_coarse() {
 fn non_finite_state_is_a_typed_error() {
     let l0 = 0.02;
     let mut p = Particles::<2>::tank(l0, [6, 8], [6, 4], 2, 2).unwrap();
-    let mut step = SemiImplicitStep::new(
-        config(l0, 1e-3),
-        InverseDistance,
-        NoViscosity,
-        NumberDensitySource::default(),
-        MinimumValue(StandardGradient),
-        Pcg::jacobi(SolverSettings::default()),
-        StaticWalls,
-    )
-    .unwrap();
+    let mut step = plain_step(config(l0, 1e-3)).unwrap();
     step.step(&mut p).unwrap();
     let i = (0..p.len())
         .find(|&i| p.kind[i] == ParticleKind::Fluid)
@@ -576,4 +568,67 @@ fn preconditioners_shared_between_steps_keep_the_solution() {
         du <= 1e-6 * u_scale,
         "velocity differs by {du} of {u_scale} m/s"
     );
+}
+
+/// The wall forces the step records over `steps` steps of a column settling in a tank, and
+/// their mean over the second half (N/m), on `threads` threads.
+fn recorded_column_forces(steps: usize, threads: usize) -> (Vec<Vector2<f64>>, Vector2<f64>, f64) {
+    let l0 = 0.01;
+    let (w, h) = (10, 12);
+    let mut p = Particles::<2>::tank(l0, [w, h + 4], [w, h], 2, 2).unwrap();
+    let mut step = SemiImplicitStep::builder(config(l0, 1e-3))
+        .viscous(ImplicitViscosity::uniform(p.len(), RHO * 1e-6))
+        .source(NumberDensitySource { relaxation: 0.2 })
+        .solver(Pcg::ic0(SolverSettings::with_relative_tolerance(1e-6)))
+        .build()
+        .unwrap();
+    assert!(step.wall_forces().is_empty(), "nothing recorded by default");
+    let walls: Vec<bool> = p.kind.iter().map(|k| *k == ParticleKind::Wall).collect();
+    step.record_wall_forces(Some(&walls));
+    let n_fluid = p.kind.iter().filter(|k| **k == ParticleKind::Fluid).count();
+    let weight = n_fluid as f64 * RHO * l0 * l0 * G;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    let mut mean = Vector2::zeros();
+    pool.install(|| {
+        for k in 0..steps {
+            step.step(&mut p).unwrap();
+            let f = step.wall_forces();
+            assert_eq!(f.len(), p.len());
+            for (j, fj) in f.iter().enumerate() {
+                if !walls[j] {
+                    assert_eq!(*fj, Vector2::zeros(), "particle {j} is not recorded");
+                }
+            }
+            if k >= steps / 2 {
+                mean += f.iter().fold(Vector2::zeros(), |a, b| a + b) / (steps - steps / 2) as f64;
+            }
+        }
+    });
+    (step.wall_forces().to_vec(), mean, weight)
+}
+
+#[test]
+fn recorded_wall_forces_hold_the_column_up_and_do_not_depend_on_the_thread_count() {
+    // The pair forces of the wall particles on the fluid of a column at rest push it up and
+    // not sideways (the tank is symmetric). They carry only a part of its weight: the
+    // minimum-value pressure gradient's fluid-fluid pair terms are not antisymmetric, so the
+    // fluid's own pairs hold most of it up (measured: 15.2 % on the walls at l0 = H / 12 over
+    // 600 to 1 200 steps). The pair-based loads of a body are therefore a diagnostic of the
+    // step's momentum exchange, not a measure of the traction (the stress-based loads of
+    // fsw-case are).
+    let (_, mean, weight) = recorded_column_forces(1200, 2);
+    eprintln!(
+        "wall forces on the fluid: ({:.4}, {:.4}) N/m, weight {weight:.4} N/m ({:.1} % of it on the walls)",
+        mean.x,
+        mean.y,
+        100.0 * mean.y / weight
+    );
+    assert!(mean.y > 0.1 * weight && mean.y < 0.3 * weight, "{mean:?}");
+    assert!(mean.x.abs() < 0.02 * mean.y, "{mean:?}");
+    let (one, _, _) = recorded_column_forces(60, 1);
+    let (two, _, _) = recorded_column_forces(60, 2);
+    assert_eq!(one, two, "the recorded forces depend on the thread count");
 }

@@ -3,10 +3,10 @@
 //! treatment, carried fields through the step, thread-count independence and typed errors.
 #![allow(clippy::needless_range_loop)]
 
-use crate::common::Rng;
+use crate::common::{plain_step, Rng};
 use mps_kernels::{
-    number_density, InverseDistance, LatticeConstants, MinimumValue, NeighborList, NeighborSearch,
-    OperatorContext, PeriodicBox, StandardGradient,
+    number_density, InverseDistance, LatticeConstants, NeighborList, NeighborSearch,
+    OperatorContext, PeriodicBox,
 };
 use mps_solvers::linear::{Pcg, SolverSettings};
 use mps_solvers::regularisation::{RegularisationInput, RegularisationWork};
@@ -513,15 +513,7 @@ fn bad_shifting_parameters_are_typed_errors() {
         let mut cfg =
             StepConfig::<2>::new(0.01, 1000.0, Vector2::zeros(), TimeStepControl::Fixed(1e-3));
         cfg.regularisation = ParticleRegularisation::Shifting(s);
-        let made = SemiImplicitStep::new(
-            cfg,
-            InverseDistance,
-            NoViscosity,
-            NumberDensitySource::default(),
-            MinimumValue(StandardGradient),
-            Pcg::jacobi(SolverSettings::default()),
-            StaticWalls,
-        );
+        let made = plain_step(cfg);
         assert!(
             matches!(made, Err(StepError::InvalidParameter { .. })),
             "{s:?}"

@@ -660,3 +660,63 @@ fn energy_audit_closes_the_implicit_steps_energy_balance() {
         );
     }
 }
+
+#[test]
+fn recorded_wall_forces_carry_the_couette_shear_stress() {
+    // Steady Couette flow: the top wall (with its periodic images) drags the fluid with the
+    // shear stress tau = eta V0 / H, so the viscous pair forces it exerts on the fluid sum to
+    // tau W over the strip width W = columns l0. Measured at l0 = H / 20 (errors of the sum
+    // against tau W):
+    //
+    // | r_e / l0 | Laplacian | central force |
+    // |---|---|---|
+    // | 2.1 | -0.22 % | -14.55 % |
+    // | 3.1 | -1.67 % | -4.10 % |
+    // | 4.1 | -3.21 % | -3.19 % |
+    //
+    // The central form transmits too little shear on the narrow support (its (d + 2) factor is
+    // the continuum one; the lattice sum at r_e = 2.1 l0 falls short of it).
+    let eta = RHO * NU;
+    for (re, form, tolerance) in [
+        (2.1, ViscousForm::Laplacian, 0.02),
+        (3.1, ViscousForm::Laplacian, 0.02),
+        (3.1, ViscousForm::CentralForce, 0.05),
+    ] {
+        let ch = PeriodicChannel::new(H, ROWS, 4, re).expect("channel");
+        let n = ch.len();
+        let top: Vec<bool> = (0..n)
+            .map(|i| ch.fixed[i] && ch.positions[i].y > 0.5 * H)
+            .collect();
+        let mut model = ImplicitViscosity::uniform(n, eta)
+            .with_images(ch.images.clone())
+            .with_form(form);
+        assert!(ViscousTerm::<2>::wall_forces(&model).is_empty());
+        ViscousTerm::<2>::record_wall_forces(&mut model, Some(&top));
+        let mut u = ch.initial_velocity(0.0, V0);
+        // Backward Euler is L-stable: large steps reach the steady state.
+        let dt = 0.2 * H * H / NU;
+        ch.advance(&mut model, RHO, 0.0, dt, 60, &mut u)
+            .expect("advance");
+        let f = ViscousTerm::<2>::wall_forces(&model);
+        assert_eq!(f.len(), 2 * n);
+        let (mut fx, mut fy) = (0.0, 0.0);
+        for j in 0..n {
+            if top[j] {
+                fx += f[2 * j] * ch.l0 * ch.l0;
+                fy += f[2 * j + 1] * ch.l0 * ch.l0;
+            } else {
+                assert_eq!((f[2 * j], f[2 * j + 1]), (0.0, 0.0), "particle {j}");
+            }
+        }
+        let exact = eta * V0 / H * (4.0 * ch.l0);
+        eprintln!(
+            "r_e {re} l0, {form:?}: top-wall force ({fx:.4e}, {fy:.2e}) N/m, tau W = {exact:.4e} ({:+.2} %)",
+            100.0 * (fx / exact - 1.0)
+        );
+        assert!(
+            (fx / exact - 1.0).abs() < tolerance,
+            "{form:?} at {re}: {fx} vs {exact}"
+        );
+        assert!(fy.abs() < 1e-6 * exact, "{form:?}: {fy}");
+    }
+}
