@@ -12,6 +12,8 @@
 //! [`sweep`] a parameter sweep of runs.
 #![warn(missing_docs)]
 
+#[cfg(test)]
+mod allocations;
 pub mod checkpoint;
 pub mod config;
 pub mod contact;

@@ -17,7 +17,7 @@ impl<const D: usize> FswSimulation<D> {
         };
         let vol = self.l0.powi(D as i32);
         let kind = &self.particles.kind;
-        let surface = self.step.surface().to_vec();
+        let surface = self.step.surface();
         {
             let th = heat.particles_mut();
             let gen = &self.materials.heat_generation;

@@ -119,43 +119,47 @@ impl<const D: usize> FswSimulation<D> {
         let (eta, vgrad) = (&self.step.viscous.eta, &self.grad);
         let surface = &*self.surface;
         let distance = |x: &Vector3<f64>| surface.distance(&motion.to_tool(x, t));
-        let per_particle: Vec<ToolLoads> = (0..p.len())
-            .into_par_iter()
-            .map(|i| {
-                let mut out = ToolLoads::default();
-                if p.kind[i] != ParticleKind::Fluid {
-                    return out;
+        // One row per particle, in a buffer kept between steps.
+        let mut per_particle = std::mem::take(&mut self.load_rows);
+        per_particle.resize(p.len(), ToolLoads::default());
+        let row = |i: usize| {
+            let mut out = ToolLoads::default();
+            if p.kind[i] != ParticleKind::Fluid {
+                return out;
+            }
+            // Stress-based: the shell 0 < d < delta.
+            let x = lift(&p.position[i]);
+            let d = distance(&x);
+            if d > 0.0 && d < delta {
+                let mut nu = Vector3::zeros();
+                for k in 0..D {
+                    let mut e = Vector3::zeros();
+                    e[k] = h;
+                    nu[k] = (distance(&(x + e)) - distance(&(x - e))) / (2.0 * h);
                 }
-                // Stress-based: the shell 0 < d < delta.
-                let x = lift(&p.position[i]);
-                let d = distance(&x);
-                if d > 0.0 && d < delta {
-                    let mut nu = Vector3::zeros();
-                    for k in 0..D {
-                        let mut e = Vector3::zeros();
-                        e[k] = h;
-                        nu[k] = (distance(&(x + e)) - distance(&(x - e))) / (2.0 * h);
-                    }
-                    if nu.norm() > 0.0 {
-                        let nu = nu.normalize();
-                        let l = &vgrad[i];
-                        let mut sigma = nalgebra::Matrix3::<f64>::zeros();
-                        for r in 0..D {
-                            for c in 0..D {
-                                sigma[(r, c)] = eta[i] * (l[(r, c)] + l[(c, r)]);
-                            }
-                            sigma[(r, r)] -= p.pressure[i];
+                if nu.norm() > 0.0 {
+                    let nu = nu.normalize();
+                    let l = &vgrad[i];
+                    let mut sigma = nalgebra::Matrix3::<f64>::zeros();
+                    for r in 0..D {
+                        for c in 0..D {
+                            sigma[(r, c)] = eta[i] * (l[(r, c)] + l[(c, r)]);
                         }
-                        let traction = -(sigma * nu) * (vol / delta);
-                        let r = x - origin;
-                        out.force = traction;
-                        out.torque = axis.cross(&r).dot(&traction);
-                        out.power = motion.rigid_velocity(&x, t).dot(&traction);
+                        sigma[(r, r)] -= p.pressure[i];
                     }
+                    let traction = -(sigma * nu) * (vol / delta);
+                    let r = x - origin;
+                    out.force = traction;
+                    out.torque = axis.cross(&r).dot(&traction);
+                    out.power = motion.rigid_velocity(&x, t).dot(&traction);
                 }
-                out
-            })
-            .collect();
+            }
+            out
+        };
+        per_particle
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, out)| *out = row(i));
         let mut loads = per_particle
             .iter()
             .fold(ToolLoads::default(), |acc, l| ToolLoads {
@@ -175,6 +179,7 @@ impl<const D: usize> FswSimulation<D> {
             loads.pair_torque += (lift(&p.position[j]) - origin).cross(&f).dot(&axis);
             loads.pair_power += f.dot(&lift(&p.velocity[j]));
         }
+        self.load_rows = per_particle;
         Ok(loads)
     }
 }

@@ -126,6 +126,8 @@ pub struct FswSimulation<const D: usize> {
     epsdot: Vec<f64>,
     grad: Vec<SMatrix<f64, D, D>>,
     share: Vec<f64>,
+    /// The per-particle rows of the stress-based tool loads, kept between steps.
+    load_rows: Vec<ToolLoads>,
     heat: Option<HeatSolver>,
     surface: Box<dyn SurfaceDistance>,
     materials: FswMaterials,
@@ -285,6 +287,7 @@ impl<const D: usize> FswSimulation<D> {
             epsdot: vec![0.0; n],
             grad: vec![SMatrix::zeros(); n],
             share: vec![0.0; n],
+            load_rows: Vec::new(),
             heat,
             surface,
             materials,

@@ -146,26 +146,68 @@ pub struct RegularisationWork<const D: usize> {
 /// ```
 #[derive(Debug, Default)]
 pub struct CarriedFields<'f, const D: usize> {
-    pub(crate) scalars: Vec<(&'static str, &'f mut [f64])>,
-    pub(crate) vectors: Vec<(&'static str, &'f mut [SVector<f64, D>])>,
+    pub(crate) scalars: FieldList<'f, f64>,
+    pub(crate) vectors: FieldList<'f, SVector<f64, D>>,
+}
+
+/// Fields held in place up to four, the rest on the heap: the few fields a step carries are
+/// registered without an allocation.
+#[derive(Debug)]
+pub(crate) struct FieldList<'f, T> {
+    inline: [Option<(&'static str, &'f mut [T])>; 4],
+    spill: Vec<(&'static str, &'f mut [T])>,
+}
+
+impl<T> Default for FieldList<'_, T> {
+    fn default() -> Self {
+        Self {
+            inline: [None, None, None, None],
+            spill: Vec::new(),
+        }
+    }
+}
+
+impl<'f, T> FieldList<'f, T> {
+    /// Appends the field `name`.
+    fn push(&mut self, name: &'static str, field: &'f mut [T]) {
+        match self.inline.iter_mut().find(|slot| slot.is_none()) {
+            Some(slot) => *slot = Some((name, field)),
+            None => self.spill.push((name, field)),
+        }
+    }
+
+    /// The number of fields.
+    pub(crate) fn len(&self) -> usize {
+        self.inline.iter().flatten().count() + self.spill.len()
+    }
+
+    /// The fields in the order they were added.
+    pub(crate) fn iter(&self) -> impl Iterator<Item = &(&'static str, &'f mut [T])> {
+        self.inline.iter().flatten().chain(self.spill.iter())
+    }
+
+    /// The fields in the order they were added, mutably.
+    pub(crate) fn iter_mut(&mut self) -> impl Iterator<Item = &mut (&'static str, &'f mut [T])> {
+        self.inline
+            .iter_mut()
+            .flatten()
+            .chain(self.spill.iter_mut())
+    }
 }
 
 impl<'f, const D: usize> CarriedFields<'f, D> {
     /// No fields.
     pub fn new() -> Self {
-        Self {
-            scalars: Vec::new(),
-            vectors: Vec::new(),
-        }
+        Self::default()
     }
     /// Adds the scalar field `name` (one value per particle, any unit).
     pub fn scalar(mut self, name: &'static str, field: &'f mut [f64]) -> Self {
-        self.scalars.push((name, field));
+        self.scalars.push(name, field);
         self
     }
     /// Adds the vector field `name` (one value per particle, any unit).
     pub fn vector(mut self, name: &'static str, field: &'f mut [SVector<f64, D>]) -> Self {
-        self.vectors.push((name, field));
+        self.vectors.push(name, field);
         self
     }
     /// Number of registered fields.
@@ -178,10 +220,10 @@ impl<'f, const D: usize> CarriedFields<'f, D> {
     }
     /// Checks that every field has `n` entries.
     pub fn validate(&self, n: usize) -> Result<(), StepError> {
-        for (name, f) in &self.scalars {
+        for (name, f) in self.scalars.iter() {
             check_len(name, n, f.len())?;
         }
-        for (name, f) in &self.vectors {
+        for (name, f) in self.vectors.iter() {
             check_len(name, n, f.len())?;
         }
         Ok(())
