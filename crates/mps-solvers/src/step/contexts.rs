@@ -1,6 +1,6 @@
 //! The operator contexts of a step's three effective radii, sharing one neighbour list.
 
-use super::StepConfig;
+use super::{SemiImplicitStep, StepConfig};
 use crate::error::StepError;
 use mps_kernels::{LatticeConstants, NeighborList, OperatorContext, WeightFunction};
 use nalgebra::SVector;
@@ -36,4 +36,64 @@ pub struct StepContexts<'a, const D: usize, W: WeightFunction> {
     pub gradient: OperatorContext<'a, D, W>,
     /// The Laplacian radius `r_e,lap` with its lattice constants.
     pub laplacian: OperatorContext<'a, D, W>,
+}
+
+impl<const D: usize, W: WeightFunction, V, S, G, L, M> SemiImplicitStep<D, W, V, S, G, L, M> {
+    /// The step's neighbour list at `pos`: every pair within the largest effective radius,
+    /// with its distance at `pos` (filtered from the Verlet list, which is rebuilt first if some
+    /// particle moved more than half the skin since the last build; cached while `pos` is
+    /// unchanged). Callers evaluating operators after a step (strain rate, heat, diagnostics)
+    /// share it, with [`OperatorContext::with_current_distances`](mps_kernels::OperatorContext::with_current_distances).
+    pub fn neighbor_list(&mut self, pos: &[SVector<f64, D>]) -> Result<&NeighborList, StepError> {
+        Ok(self.neighbors.current(pos)?)
+    }
+
+    /// The operator contexts of the step's three effective radii at `pos`, on the step's
+    /// neighbour list ([`neighbor_list`](Self::neighbor_list)) with its stored distances: what
+    /// an operator evaluated after a step (strain rate, heat, loads, diagnostics) uses, named
+    /// by radius rather than by position in [`lattice_constants`](Self::lattice_constants).
+    /// Updates the list for `pos` first; [`contexts_at`](Self::contexts_at) is the read-only
+    /// form for a list already updated.
+    pub fn contexts<'s>(
+        &'s mut self,
+        pos: &'s [SVector<f64, D>],
+    ) -> Result<StepContexts<'s, D, W>, StepError> {
+        let list = self.neighbors.current(pos)?;
+        contexts_on(
+            pos,
+            list,
+            self.weight,
+            &self.config,
+            [self.c_density, self.c_gradient, self.c_laplacian],
+        )
+    }
+
+    /// As [`contexts`](Self::contexts) without updating the neighbour list, so that the step
+    /// can be borrowed alongside (its viscosity field, say).
+    ///
+    /// # Errors
+    /// [`StepError::InvalidInput`] when the list was last updated for other positions: call
+    /// [`neighbor_list`](Self::neighbor_list) with `pos` first.
+    pub fn contexts_at<'s>(
+        &'s self,
+        pos: &'s [SVector<f64, D>],
+    ) -> Result<StepContexts<'s, D, W>, StepError> {
+        let list = self
+            .neighbors
+            .current_for(pos)
+            .ok_or(StepError::InvalidInput {
+            what: "positions of contexts_at",
+            index: 0,
+            value: f64::NAN,
+            reason:
+                "the neighbour list was updated for other positions: call neighbor_list(pos) first",
+        })?;
+        contexts_on(
+            pos,
+            list,
+            self.weight,
+            &self.config,
+            [self.c_density, self.c_gradient, self.c_laplacian],
+        )
+    }
 }
