@@ -81,9 +81,10 @@ impl<P: Preconditioner> LinearSolver for Pcg<P> {
         b: &[f64],
         x: &mut [f64],
     ) -> Result<SolveStats, SolverError> {
-        let Some(run) = begin_krylov(op, b, x, &self.settings, &mut self.precond)? else {
-            return Ok(SolveStats::default());
-        };
+        let run = begin_krylov(op, b, x, &self.settings, &mut self.precond)?;
+        if let Some(done) = run.done() {
+            return Ok(done);
+        }
         let (start, n, b_norm, thr) = (run.start, run.n, run.b_norm, run.threshold);
         let stats = |it: usize, rr: f64| run.stats(it, rr);
         for v in [&mut self.r, &mut self.z, &mut self.p, &mut self.q] {

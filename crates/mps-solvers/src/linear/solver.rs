@@ -161,7 +161,7 @@ pub(crate) struct KrylovStart {
     pub start: Instant,
     /// The dimension.
     pub n: usize,
-    /// `||b||_2`.
+    /// `||b||_2` (0 when `b = 0`: then the solve is done, see [`KrylovStart::done`]).
     pub b_norm: f64,
     /// The stopping threshold `max(rtol ||b||_2, atol)` on `||r||_2`.
     pub threshold: f64,
@@ -176,28 +176,35 @@ impl KrylovStart {
             seconds: self.start.elapsed().as_secs_f64(),
         }
     }
+
+    /// The statistics of a solve that is already done: `b = 0`, with `x = 0` the exact
+    /// solution (0 iterations); `None` when there is something to iterate.
+    pub(crate) fn done(&self) -> Option<SolveStats> {
+        (self.b_norm == 0.0).then(|| SolveStats::trivial(self.start))
+    }
 }
 
 /// What every preconditioned single-vector Krylov solve does before its first iteration:
 /// checks the lengths ([`check_dims`]), readies the preconditioner ([`ready_preconditioner`]),
-/// takes the norm of `b` ([`rhs_norm`]) and the stopping threshold. `None` when `b = 0`: `x`
-/// is then set to 0, the exact solution, and the solve is done (0 iterations).
+/// takes the norm of `b` ([`rhs_norm`], which sets `x = 0` when `b = 0`) and the stopping
+/// threshold.
 pub(crate) fn begin_krylov<P: super::Preconditioner>(
     op: &dyn LinearOperator,
     b: &[f64],
     x: &mut [f64],
     settings: &SolverSettings,
     precond: &mut P,
-) -> Result<Option<KrylovStart>, SolverError> {
+) -> Result<KrylovStart, SolverError> {
     let start = Instant::now();
     let n = check_dims(op, b, x)?;
     ready_preconditioner(op, n, settings, precond)?;
-    Ok(rhs_norm(b, x)?.map(|b_norm| KrylovStart {
+    let b_norm = rhs_norm(b, x)?.unwrap_or(0.0);
+    Ok(KrylovStart {
         start,
         n,
         b_norm,
         threshold: settings.threshold(b_norm),
-    }))
+    })
 }
 
 /// The report name of a Krylov method by its preconditioner's name: `names` are those with

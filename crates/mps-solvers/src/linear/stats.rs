@@ -61,7 +61,7 @@ impl SolverSettings {
 }
 
 /// Statistics of one successful solve.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SolveStats {
     /// Iterations performed (0 when the initial guess already satisfied the tolerance or `b = 0`;
     /// for the direct solver, the number of iterative-refinement steps).

@@ -58,14 +58,9 @@ impl<const D: usize, W: WeightFunction, V, S, G, L, M> SemiImplicitStep<D, W, V,
         &'s mut self,
         pos: &'s [SVector<f64, D>],
     ) -> Result<StepContexts<'s, D, W>, StepError> {
-        let list = self.neighbors.current(pos)?;
-        contexts_on(
-            pos,
-            list,
-            self.weight,
-            &self.config,
-            [self.c_density, self.c_gradient, self.c_laplacian],
-        )
+        self.neighbors.current(pos)?;
+        let step: &'s Self = self;
+        step.contexts_on_list(pos, step.neighbors.last_current())
     }
 
     /// As [`contexts`](Self::contexts) without updating the neighbour list, so that the step
@@ -88,6 +83,15 @@ impl<const D: usize, W: WeightFunction, V, S, G, L, M> SemiImplicitStep<D, W, V,
             reason:
                 "the neighbour list was updated for other positions: call neighbor_list(pos) first",
         })?;
+        self.contexts_on_list(pos, list)
+    }
+
+    /// The three contexts at `pos` on `list`, whose stored distances are those of `pos`.
+    fn contexts_on_list<'s>(
+        &'s self,
+        pos: &'s [SVector<f64, D>],
+        list: &'s NeighborList,
+    ) -> Result<StepContexts<'s, D, W>, StepError> {
         contexts_on(
             pos,
             list,

@@ -60,7 +60,8 @@ impl<const D: usize> CorrectionWork<D> {
         let chunks = n.div_ceil(CORRECTION_ROWS);
         self.row_scratch.resize_with(chunks, Vec::new);
         self.contributions.resize_with(chunks, Vec::new);
-        let recorded = |j: usize| tally.get(j).copied().unwrap_or(false);
+        let record = !tally.is_empty();
+        let recorded = |j: usize| record && tally.get(j).copied().unwrap_or(false);
         self.du
             .par_chunks_mut(CORRECTION_ROWS)
             .zip(self.row_scratch.par_iter_mut())
@@ -81,21 +82,17 @@ impl<const D: usize> CorrectionWork<D> {
                         .zip(g.iter())
                         .filter(|(&j, _)| kind[j as usize] != ParticleKind::Dummy)
                         .fold(SVector::<f64, D>::zeros(), |acc, (&j, gk)| {
-                            acc + gk * (pg[j as usize] - hat)
+                            let term = gk * (pg[j as usize] - hat);
+                            if recorded(j as usize) && kind[j as usize] == ParticleKind::Wall {
+                                walls.push((j, -term));
+                            }
+                            acc + term
                         });
                     *du = grad * factor;
-                    if !tally.is_empty() {
-                        for (&j, gk) in list.neighbors(i).iter().zip(g.iter()) {
-                            let jj = j as usize;
-                            if recorded(jj) && kind[jj] == ParticleKind::Wall {
-                                walls.push((j, -gk * (pg[jj] - hat)));
-                            }
-                        }
-                    }
                 }
             });
         self.wall_force.clear();
-        if !tally.is_empty() {
+        if record {
             self.wall_force.resize(n, SVector::zeros());
             for &(j, f) in self.contributions.iter().flatten() {
                 self.wall_force[j as usize] += f;
