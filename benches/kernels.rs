@@ -1,6 +1,6 @@
 //! Criterion benchmarks of the neighbour search and every MPS operator on 3-D cubic lattices.
 //!
-//! `cargo bench --bench kernels` runs all; filter with e.g. `cargo bench --bench kernels -- search`.
+//! `cargo bench --features examples --bench kernels` runs all; filter with e.g. `cargo bench --features examples --bench kernels -- search`.
 //! Sizes: 41^3 = 68 921 and (search only) 100^3 = 1 000 000 particles; radii 2.1 l0 and 3.1 l0; 1 and 2
 //! threads (rayon pools built here). Figures are recorded in docs/performance.md.
 
@@ -51,7 +51,7 @@ fn operators(c: &mut Criterion) {
         .measurement_time(Duration::from_secs(2));
     // 70 000 particles only: at 10^6 particles one least-squares call takes seconds, which
     // criterion's minimum of 10 samples turns into many minutes. The 10^6 operator figures
-    // come from `cargo run --release --example bench_kernels` (median of 3).
+    // come from `cargo run --release --features examples --example bench_kernels` (median of 3).
     for side in [SIDES[0]] {
         let pos = lattice(side);
         let n = pos.len();

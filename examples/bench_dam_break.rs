@@ -1,6 +1,6 @@
 //! Benchmark: the MPS-Basic 2-D dam break (the case bundled with MPS-Basic; its published figures are quoted in docs/performance_step.md) with our semi-implicit step.
 //!
-//! Run: `cargo run --release --example bench_dam_break [-- t_end [l0 ...]]` (simulated time
+//! Run: `cargo run --release --features examples --example bench_dam_break [-- t_end [l0 ...]]` (simulated time
 //! `t_end` in s, default 0.3; spacings default 0.025 0.0125 0.00625 0.003125).
 //!
 //! Same set-up as MPS-Basic: a 0.25 m x 0.5 m water column (lattice nodes on both edges) in a

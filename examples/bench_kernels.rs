@@ -3,7 +3,7 @@
 //! Each figure is the median of `--repeats` (default 3) timed calls after one warm-up call.
 //! Writes `docs/performance.md` (atomically) and prints the same tables.
 //!
-//! Run: `cargo run --release --example bench_kernels` (about 10 minutes on 2 cores; the
+//! Run: `cargo run --release --features examples --example bench_kernels` (about 10 minutes on 2 cores; the
 //! criterion benches in `benches/kernels.rs` measure the same calls with statistics).
 
 use mps_fsw::mps_kernels::*;

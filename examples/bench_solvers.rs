@@ -1,7 +1,7 @@
 //! Benchmark of the solver layer on dam breaks (issue: mps-solvers, "Benchmarks"): writes
 //! `docs/performance_solvers.md`.
 //!
-//! Run: `cargo run --release --example bench_solvers [-- quick]` (`quick`: smaller cases, for a
+//! Run: `cargo run --release --features examples --example bench_solvers [-- quick]` (`quick`: smaller cases, for a
 //! smoke test; the page is then written to `out/performance_solvers_quick.md`).
 //!
 //! 1. **Step timing**: the MPS-Basic dam-break set-up (`bench_dam_break`: radii 3.1 / 2.1 /
@@ -385,7 +385,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         md,
         "# Solver benchmarks: PPE and implicit viscosity on dam breaks\n"
     )?;
-    writeln!(md, "Command: `cargo run --release --example bench_solvers` ({} rayon threads). Set-up in the example's header: the MPS-Basic dam break (2-D tank 1.0 x 0.6 m, column 0.25 x 0.5 m; 3-D tank 0.5 x 0.3 x 0.2 m, column 0.125 x 0.25 x 0.2 m), 2 wall + 2 dummy layers, PPE to a relative residual of 1e-6 with warm start. Step timings are means over the first steps of the collapse from rest (the count is in the table), so they include the start-up.", rayon::current_num_threads())?;
+    writeln!(md, "Command: `cargo run --release --features examples --example bench_solvers` ({} rayon threads). Set-up in the example's header: the MPS-Basic dam break (2-D tank 1.0 x 0.6 m, column 0.25 x 0.5 m; 3-D tank 0.5 x 0.3 x 0.2 m, column 0.125 x 0.25 x 0.2 m), 2 wall + 2 dummy layers, PPE to a relative residual of 1e-6 with warm start. Step timings are means over the first steps of the collapse from rest (the count is in the table), so they include the start-up.", rayon::current_num_threads())?;
     section(&mut md, &small)?;
     section(&mut md, &large)?;
     section(&mut md, &cube)?;

@@ -16,7 +16,7 @@
 //! Steady-state check: the dissipated heat per unit time `P_diss = V sum_i Q_i` equals the heat
 //! conducted into the plates, `-fixed_inflow / dt` of the heat step (within 3 %).
 //!
-//! Run: `cargo run --release --example coupled_shear_heating`
+//! Run: `cargo run --release --features examples --example coupled_shear_heating`
 
 use mps_fsw::materials::{presets, HeatGeneration, ThermalProperties, ViscosityModel};
 use mps_fsw::mps_kernels::*;

@@ -1,6 +1,6 @@
 //! 2-D dam break, column twice as high as wide (n^2 = 2), against Martin & Moyce (1952) Table 2.
 //!
-//! Run: `cargo run --release --example dam_break_martin_moyce [-- n_a]` (`n_a` particles across
+//! Run: `cargo run --release --features examples --example dam_break_martin_moyce [-- n_a]` (`n_a` particles across
 //! the column, default 40). The column of width `a = 0.25 m` and height `2a` collapses in a
 //! tank `4.4 a` wide. The surge front `Z = front / a` (front = rightmost fluid particle's outer
 //! edge, measured from the inner wall surface) is compared at the tabulated

@@ -6,7 +6,7 @@
 //! ```sh
 //! cargo run --release -- run scenes/model1_cylindrical.toml --out out/model1
 //! cargo run --release -- run scenes/model2_conical.toml --out out/model2
-//! cargo run --release --example fsw_report -- out/model1 out/model2
+//! cargo run --release --features examples --example fsw_report -- out/model1 out/model2
 //! ```
 //!
 //! Measures, on the workpiece particles of the last frames (tool frame: `r` from the axis, `z`

@@ -2,7 +2,7 @@
 //! a VTU file of all particles (role and joint-side tracer) and a PNG of the vertical section
 //! through the tool axis along the weld, coloured by particle role.
 //!
-//! Run: `cargo run --release --example fsw_scene_preview -- scenes/model1_cylindrical.toml out/preview`
+//! Run: `cargo run --release --features examples --example fsw_scene_preview -- scenes/model1_cylindrical.toml out/preview`
 
 use mps_fsw::fsw_case::output::{
     render_section, ParticleFrame, SectionFill, SectionImage, SectionPlane,

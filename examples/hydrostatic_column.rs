@@ -1,6 +1,6 @@
 //! Hydrostatic water column in a closed-bottom tank, 2-D and 3-D, 10 000 steps each.
 //!
-//! Run: `cargo run --release --example hydrostatic_column [-- steps [2|3]]` (default 10 000 steps,
+//! Run: `cargo run --release --features examples --example hydrostatic_column [-- steps [2|3]]` (default 10 000 steps,
 //! both dimensions). 2-D: radii 3.1 / 2.1 / 3.1 l0; 3-D: 2.1 l0 for every operator.
 //! Asserts: the bottom pressure (mean over the bottom fluid layer, time-averaged over the last
 //! third of the run) is within 2 % of `rho g h0`, `h0 = (N - 1/2) l0` the depth of the bottom

@@ -11,7 +11,7 @@
 //! the last sample before the amplitude error exceeds 2 %) and `..._no_shifting_failure.png`
 //! (the last state before the step fails).
 //!
-//! Run: `cargo run --release --example taylor_green` (a few minutes on 2 cores).
+//! Run: `cargo run --release --features examples --example taylor_green` (a few minutes on 2 cores).
 
 use mps_fsw::mps_solvers::taylor_green::{Sample, TaylorGreen, TaylorGreenRun};
 use mps_fsw::mps_solvers::{DivergenceScheme, ParticleRegularisation, ParticleShifting, Particles};

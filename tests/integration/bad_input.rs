@@ -152,8 +152,11 @@ fn bad_scenes() -> Vec<BadScene> {
             "tool.probe_diameter_mm",
         ),
         s(
-            physics(m, "pressure_relaxation = 1e308"),
-            "physics.pressure_relaxation",
+            physics(
+                m,
+                "pressure_source = { kind = \"mixed\", relaxation = 1e308 }",
+            ),
+            "physics.pressure_source.relaxation",
         ),
         s(physics(m, "gravity_m_s2 = 1e308"), "physics.gravity_m_s2"),
         s(

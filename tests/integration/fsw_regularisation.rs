@@ -1,9 +1,9 @@
-//! The FSW scenes' particle regularisation keys (`physics.regularisation`,
-//! `physics.max_shift_over_l0`, `physics.shift_coefficient`): what each selects, and that a bad
-//! value is refused naming its key.
+//! The FSW scenes' particle regularisation key (`physics.regularisation`, a table tagged by
+//! `kind` that deserialises into `ParticleRegularisation` itself): what each selects, and that a
+//! bad value is refused naming its key.
 
 use mps_fsw::fsw_case::{FswPhysics, SceneConfig};
-use mps_fsw::mps_solvers::{ParticleRegularisation, ParticleShifting, ShiftCoefficient};
+use mps_fsw::mps_solvers::{Collision, ParticleRegularisation, ParticleShifting, ShiftCoefficient};
 
 const QUICK: &str = include_str!("../../scenes/quick.toml");
 
@@ -20,25 +20,37 @@ fn physics(lines: &str) -> Result<FswPhysics, String> {
 #[test]
 fn regularisation_keys_select_the_model() {
     assert_eq!(
-        physics("regularisation = \"none\"").unwrap().regularisation,
-        ParticleRegularisation::None
-    );
-    assert!(matches!(
-        physics("regularisation = \"collision\"")
+        physics("regularisation = { kind = \"none\" }")
             .unwrap()
             .regularisation,
-        ParticleRegularisation::Collision(_)
-    ));
+        ParticleRegularisation::None
+    );
     assert_eq!(
-        physics("regularisation = \"shifting\"")
+        physics("regularisation = { kind = \"collision\" }")
+            .unwrap()
+            .regularisation,
+        ParticleRegularisation::Collision(Collision::default())
+    );
+    assert_eq!(
+        physics("regularisation = { kind = \"collision\", restitution = 0.5 }")
+            .unwrap()
+            .regularisation,
+        ParticleRegularisation::Collision(Collision {
+            restitution: 0.5,
+            ..Collision::default()
+        })
+    );
+    assert_eq!(
+        physics("regularisation = { kind = \"shifting\" }")
             .unwrap()
             .regularisation,
         ParticleRegularisation::Shifting(ParticleShifting::default())
     );
-    let r =
-        physics("regularisation = \"shifting\"\nmax_shift_over_l0 = 0.05\nshift_coefficient = 0.1")
-            .unwrap()
-            .regularisation;
+    let r = physics(
+        "regularisation = { kind = \"shifting\", max_shift = 0.05, coefficient = { kind = \"spacing\", a = 0.1 } }",
+    )
+    .unwrap()
+    .regularisation;
     assert_eq!(
         r,
         ParticleRegularisation::Shifting(ParticleShifting {
@@ -46,6 +58,30 @@ fn regularisation_keys_select_the_model() {
             max_shift: 0.05,
             ..ParticleShifting::default()
         })
+    );
+    // The same as a sub-table.
+    let r = physics(
+        "[physics.regularisation]\nkind = \"shifting\"\nmax_shift = 0.05\ncoefficient = { kind = \"velocity\", a = 2.0 }",
+    )
+    .unwrap()
+    .regularisation;
+    assert_eq!(
+        r,
+        ParticleRegularisation::Shifting(ParticleShifting {
+            coefficient: ShiftCoefficient::Velocity { a: 2.0 },
+            max_shift: 0.05,
+            ..ParticleShifting::default()
+        })
+    );
+    let s = physics(
+        "surface = { beta = 0.95, secondary = { kind = \"asymmetry\", threshold = 0.15 } }",
+    )
+    .unwrap()
+    .surface;
+    assert_eq!(s.beta, 0.95);
+    assert_eq!(
+        s.secondary,
+        mps_fsw::mps_solvers::SecondaryCriterion::Asymmetry { threshold: 0.15 }
     );
     // No key: the FSW default.
     assert_eq!(
@@ -57,29 +93,44 @@ fn regularisation_keys_select_the_model() {
 #[test]
 fn bad_regularisation_values_name_their_key() {
     for (lines, key) in [
-        ("regularisation = \"smoothing\"", "regularisation"),
+        ("regularisation = { kind = \"smoothing\" }", "smoothing"),
+        ("regularisation = \"shifting\"", "regularisation"),
         ("regularisation = 1", "regularisation"),
         (
-            "regularisation = \"shifting\"\nmax_shift_over_l0 = 0.9",
-            "physics.max_shift_over_l0",
+            "regularisation = { kind = \"shifting\", max_shift = 0.9 }",
+            "physics.regularisation.max_shift",
         ),
         (
-            "regularisation = \"shifting\"\nmax_shift_over_l0 = -0.1",
-            "physics.max_shift_over_l0",
+            "regularisation = { kind = \"shifting\", max_shift = -0.1 }",
+            "physics.regularisation.max_shift",
         ),
         (
-            "regularisation = \"shifting\"\nshift_coefficient = 2.0",
-            "physics.shift_coefficient",
+            "regularisation = { kind = \"shifting\", coefficient = { kind = \"spacing\", a = 2.0 } }",
+            "physics.regularisation.coefficient.a",
+        ),
+        // A shifting parameter without shifting is a typo, not a silent no-op.
+        (
+            "regularisation = { kind = \"none\", max_shift = 0.1 }",
+            "max_shift",
         ),
         (
-            "regularisation = \"none\"\nmax_shift_over_l0 = 0.1",
-            "physics.max_shift_over_l0",
+            "regularisation = { kind = \"collision\", max_shift = 0.1 }",
+            "max_shift",
         ),
         (
-            "regularisation = \"collision\"\nshift_coefficient = 0.2",
-            "physics.shift_coefficient",
+            "regularisation = { kind = \"collision\", restitution = 1.5 }",
+            "physics.regularisation.restitution",
         ),
         ("max_shift = 0.1", "max_shift"),
+        // The free-surface detection's table follows the same rules.
+        (
+            "surface = { secondary = { kind = \"none\", threshold = 0.1 } }",
+            "threshold",
+        ),
+        (
+            "surface = { secondary = { kind = \"asymmetry\", threshold = 2.0 } }",
+            "physics.surface.secondary.threshold",
+        ),
     ] {
         let e = physics(lines).expect_err(lines);
         assert!(e.contains(key), "{lines}: {e}");

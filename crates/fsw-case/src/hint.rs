@@ -8,7 +8,7 @@ use mps_solvers::heat::HeatError;
 use mps_solvers::linear::SolverError;
 use mps_solvers::StepError;
 
-const DT: &str = "reduce time.dt_s (e.g. halve it): the flow outran the step; if physics.pressure_relaxation or physics.compressibility_1_pa differ from their defaults, move them back toward them";
+const DT: &str = "reduce time.dt_s (e.g. halve it): the flow outran the step; if physics.pressure_source.relaxation or physics.compressibility_1_pa differ from their defaults, move them back toward them";
 
 impl RunError {
     /// What to change in the scene file, naming its key, for failures of the step (and
@@ -47,7 +47,7 @@ fn step_hint(e: &StepError) -> &'static str {
         StepError::InvalidParameter { name, .. } => parameter_key(name),
         StepError::Solver(s) => solver_hint(s),
         StepError::Kernel(_) => DT,
-        _ => "check the [physics] table: physics.compressibility_1_pa, physics.pressure_relaxation, physics.gravity_m_s2, then time.dt_s",
+        _ => "check the [physics] table: physics.compressibility_1_pa, physics.pressure_source.relaxation, physics.gravity_m_s2, then time.dt_s",
     }
 }
 
@@ -74,7 +74,7 @@ fn solver_hint(e: &SolverError) -> &'static str {
         SolverError::Ic0Breakdown { .. } | SolverError::NotPositiveDefinite { .. } => {
             "choose physics.pressure_solver = \"pcg_jacobi\" and physics.viscous_solver = \"pcg_jacobi\", or reduce time.dt_s"
         }
-        _ => "check physics.compressibility_1_pa and physics.pressure_relaxation, then reduce time.dt_s",
+        _ => "check physics.compressibility_1_pa and physics.pressure_source.relaxation, then reduce time.dt_s",
     }
 }
 
@@ -83,7 +83,7 @@ fn parameter_key(name: &str) -> &'static str {
     match name {
         "compressibility" => "check physics.compressibility_1_pa",
         "gravity" => "check physics.gravity_m_s2",
-        "relaxation" | "gamma" => "check physics.pressure_relaxation",
+        "relaxation" | "gamma" => "check physics.pressure_source.relaxation",
         "dt" => "check time.dt_s",
         _ => "check the [physics] table and time.dt_s",
     }

@@ -9,9 +9,12 @@
 use crate::error::{positive, FswError};
 use crate::process::{Phase, ProcessSchedule};
 use nalgebra::{Rotation3, Unit, Vector3};
+use serde::{Deserialize, Serialize};
 
-/// Sense of the thread-induced axial flow on the probe's lateral face.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// Sense of the thread-induced axial flow on the probe's lateral face (scene key
+/// `tool.thread_direction = "toward_tip"` or `"toward_shoulder"`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum ThreadDirection {
     /// Material is driven along the axis toward the probe tip (the default; the paper does not state the direction).
     #[default]

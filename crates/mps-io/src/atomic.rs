@@ -39,27 +39,6 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     }
 }
 
-/// Finishes a file drawn into the temporary sibling `tmp` of `path`: renames it over `path` when
-/// drawing succeeded (`drawn` is `Ok`), removes it otherwise, so that a failed drawing leaves
-/// neither a half-written `path` nor a stray temporary file.
-pub fn commit_temporary(
-    tmp: &Path,
-    path: &Path,
-    drawn: Result<(), super::OutputError>,
-) -> Result<(), super::OutputError> {
-    if let Err(e) = drawn {
-        let _ = std::fs::remove_file(tmp);
-        return Err(e);
-    }
-    std::fs::rename(tmp, path).map_err(|source| {
-        let _ = std::fs::remove_file(tmp);
-        super::OutputError::Io {
-            path: path.display().to_string(),
-            source,
-        }
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

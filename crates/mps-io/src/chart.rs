@@ -1,8 +1,9 @@
 //! PNG charts drawn with plotters' bitmap backend and a bundled font (DejaVu Sans), so that
 //! they render on a fresh machine with nothing installed beyond cargo.
 
-use crate::atomic::{commit_temporary, temporary_sibling};
+use crate::atomic::write_atomic;
 use crate::OutputError;
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
 use std::sync::Once;
@@ -56,6 +57,36 @@ pub fn draw_err<E: std::fmt::Debug>(path: &Path) -> impl Fn(E) -> OutputError + 
     }
 }
 
+/// Draws a `size.0` x `size.1` picture with `draw` into an RGB buffer and writes it to `path`
+/// as PNG (8-bit RGB), atomically: a failed drawing or encoding leaves no file. `draw` receives
+/// the picture's root area, already on plotters' bitmap backend; the PNG is encoded by the `png`
+/// crate (plotters' own encoder would pull in the whole `image` crate).
+pub fn draw_png(
+    path: &Path,
+    size: (u32, u32),
+    draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<(), OutputError>,
+) -> Result<(), OutputError> {
+    let (w, h) = size;
+    let mut pixels = vec![0u8; w as usize * h as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut pixels, size).into_drawing_area();
+        draw(&root)?;
+        root.present().map_err(draw_err(path))?;
+    }
+    let mut bytes = Vec::new();
+    let mut encoder = png::Encoder::new(&mut bytes, w, h);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    encoder
+        .write_header()
+        .and_then(|mut writer| writer.write_image_data(&pixels))
+        .map_err(draw_err(path))?;
+    write_atomic(path, &bytes).map_err(|source| OutputError::Io {
+        path: path.display().to_string(),
+        source,
+    })
+}
+
 /// Axis scales of a chart.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Axes {
@@ -90,15 +121,13 @@ pub fn line_panels(
     axes: Axes,
 ) -> Result<(), OutputError> {
     register_bundled_font();
-    let tmp = temporary_sibling(path);
     let cols = panels.len().clamp(1, PANELS_PER_ROW);
     let rows = panels.len().max(1).div_ceil(cols);
     let width = 520 * cols as u32;
     let keep = |&(x, y): &(f64, f64)| {
         x.is_finite() && y.is_finite() && (axes == Axes::Linear || (x > 0.0 && y > 0.0))
     };
-    let drawn = (|| -> Result<(), OutputError> {
-        let root = BitMapBackend::new(&tmp, (width, 480 * rows as u32)).into_drawing_area();
+    draw_png(path, (width, 480 * rows as u32), |root| {
         root.fill(&WHITE).map_err(draw_err(path))?;
         let areas = root.split_evenly((rows, cols));
         for (panel, area) in panels.iter().zip(areas.iter()) {
@@ -165,10 +194,8 @@ pub fn line_panels(
                 }
             }
         }
-        root.present().map_err(draw_err(path))?;
         Ok(())
-    })();
-    commit_temporary(&tmp, path, drawn)
+    })
 }
 
 /// Decimals of the tick labels of an axis spanning `span`: enough to tell ticks about a tenth

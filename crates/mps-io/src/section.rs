@@ -14,8 +14,7 @@
 //! - **squares**: the particles of the slab `|y - y0| <= half_width` drawn as squares of
 //!   `1.1 spacing`, which shows the particle arrangement itself (crowding, seams).
 
-use crate::atomic::{commit_temporary, temporary_sibling};
-use crate::chart::{draw_err, register_bundled_font};
+use crate::chart::{draw_err, draw_png, register_bundled_font};
 use crate::OutputError;
 use nalgebra::Vector3;
 use plotters::prelude::*;
@@ -270,9 +269,7 @@ pub fn render_section(
     let width = 1000u32;
     let plot_h = ((width as f64 - 220.0) * (z1 - z0) / (x1 - x0)).clamp(120.0, 900.0) as u32;
     let height = plot_h + 110;
-    let tmp = temporary_sibling(path);
-    let drawn = (|| -> Result<(), OutputError> {
-        let root = BitMapBackend::new(&tmp, (width, height)).into_drawing_area();
+    draw_png(path, (width, height), |root| {
         root.fill(&WHITE).map_err(draw_err(path))?;
         let (main, bar) = root.split_horizontally(width - 140);
         let mut chart = ChartBuilder::on(&main)
@@ -354,7 +351,6 @@ pub fn render_section(
                 bar.draw(&Text::new(*name, (32, y + 2), ("sans-serif", 13)))
                     .map_err(draw_err(path))?;
             }
-            root.present().map_err(draw_err(path))?;
             return Ok(());
         }
         // Colour bar.
@@ -383,10 +379,8 @@ pub fn render_section(
             )
         }))
         .map_err(draw_err(path))?;
-        root.present().map_err(draw_err(path))?;
         Ok(())
-    })();
-    commit_temporary(&tmp, path, drawn)
+    })
 }
 
 #[cfg(test)]

@@ -26,6 +26,14 @@
 //! - [`timestep`]: CFL and explicit-diffusion limits, adaptive time-step choice;
 //! - [`heat`]: heat conduction (explicit, implicit, Crank-Nicolson) with harmonic-mean
 //!   conductivity, sources, convection and fixed temperatures.
+//!
+//! Feature `serde` (off by default): `Serialize` and `Deserialize` on the parameter types a
+//! scene or configuration file sets ([`SolverKind`], [`ViscousForm`], [`heat::TimeScheme`],
+//! [`MixedSource`], [`NumberDensitySource`], [`ParticleRegularisation`], [`Collision`],
+//! [`ParticleShifting`], [`ShiftCoefficient`], [`SurfaceDetection`], [`SecondaryCriterion`]).
+//! Enums with data are tagged by `kind` (`{ kind = "shifting", max_shift = 0.1 }` in TOML),
+//! plain enums are snake-case strings, and every field of a struct is optional with the
+//! default of its `Default` impl; unknown fields are refused.
 #![warn(missing_docs)]
 
 pub mod error;
@@ -34,6 +42,8 @@ pub mod linear;
 pub mod particles;
 pub mod pressure;
 pub mod regularisation;
+#[cfg(feature = "serde")]
+mod serde_repr;
 pub mod step;
 pub mod surface;
 pub mod taylor_green;

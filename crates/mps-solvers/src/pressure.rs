@@ -100,6 +100,11 @@ fn check_relaxation(gamma: f64) -> Result<(), StepError> {
 /// Number-density source (Koshizuka & Oka 1996) with relaxation `gamma`:
 /// `b_i = -gamma (rho/dt^2) (n*_i - n0)/n0`. `gamma = 1` is the original, MPS-Basic uses 0.2.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
 pub struct NumberDensitySource {
     /// Relaxation coefficient `gamma` (dimensionless, >= 0).
     pub relaxation: f64,
@@ -147,6 +152,11 @@ impl PressureSource for VelocityDivergenceSource {
 /// `gamma` (they use 0.01 - 0.05). Here `n_i` is evaluated at `r*` (the number density the step
 /// has) instead of `r^k`; the difference is `O(dt <div u>)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
 pub struct MixedSource {
     /// Relaxation `gamma` of the density-deviation term (dimensionless, >= 0).
     pub relaxation: f64,

@@ -13,6 +13,14 @@ use rayon::prelude::*;
 
 /// An optional second test beside `n*_i < beta n0`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(
+        from = "crate::serde_repr::SecondaryForm",
+        into = "crate::serde_repr::SecondaryForm"
+    )
+)]
 pub enum SecondaryCriterion {
     /// Number density only.
     #[default]
@@ -37,6 +45,11 @@ pub enum SecondaryCriterion {
 
 /// Free-surface detection settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
 pub struct SurfaceDetection {
     /// Threshold ratio `beta` of `n*_i < beta n0`. Default 0.97.
     pub beta: f64,

@@ -29,7 +29,8 @@
 //! # probe_every = 10            # thermocouple and tracer samples (default output_every / 10, fewer for very long runs)
 //! ```
 //!
-//! Optional tables: `[scene]` (the model), `[physics]` (switches and numerics), `[material]` and
+//! Optional tables: `[scene]` (the model), `[physics]` (switches and numerics, [`FswPhysics`]
+//! itself), `[material]` and
 //! `[tool_material]` ([`crate::material`]), `[process]` (plunge, dwell, weld; [`ProcessConfig`]),
 //! `[contact]` ([`crate::contact`]) and `[[probe]]` thermocouples ([`crate::probes`]).
 
@@ -117,9 +118,9 @@ pub struct SceneConfig {
     pub tool: ToolConfig,
     /// Time stepping.
     pub time: TimeConfig,
-    /// Physics switches and numerics (optional).
+    /// Physics switches and numerics (optional; every key optional, [`FswPhysics`]).
     #[serde(default)]
-    pub physics: PhysicsConfig,
+    pub physics: FswPhysics,
     /// The workpiece material (optional; default A1100, the paper's).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub material: Option<MaterialConfig>,
@@ -288,7 +289,8 @@ impl SceneConfig {
         p.check_sizes()?;
         let materials =
             crate::material::resolve(self.material.as_ref(), self.tool_material.as_ref())?;
-        let physics = self.physics.resolve(materials.solidus())?;
+        let physics = self.physics;
+        physics.validate(materials.solidus())?;
         let contact = self.contact.unwrap_or_default().resolve()?;
         let process = self.process.unwrap_or_default();
         let plate = p.spec(plan, physics.re_over_l0)?;

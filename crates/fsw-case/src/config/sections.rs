@@ -2,6 +2,7 @@
 
 use super::{finite_positive, MAX_OUTPUTS, MAX_PLATE_MM, MAX_PROBE_SAMPLES, MAX_STEPS, MM};
 use crate::error::{short, FswError};
+use crate::motion::ThreadDirection;
 use crate::process::ProcessSchedule;
 use crate::scene::PlateSpec;
 use serde::{Deserialize, Serialize};
@@ -32,16 +33,6 @@ pub enum ProbeKind {
     Conical,
 }
 
-/// Thread direction in the scene file.
-#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum ThreadDirectionConfig {
-    /// Toward the probe tip.
-    TowardTip,
-    /// Toward the shoulder.
-    TowardShoulder,
-}
-
 /// `[tool]`: geometry and motion.
 #[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -67,7 +58,7 @@ pub struct ToolConfig {
     /// Thread pitch (mm/rev); 0 disables the thread velocity.
     pub thread_pitch_mm: f64,
     /// Thread direction.
-    pub thread_direction: ThreadDirectionConfig,
+    pub thread_direction: ThreadDirection,
 }
 
 /// `[time]`: time stepping and output.

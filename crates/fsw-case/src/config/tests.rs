@@ -60,7 +60,7 @@ fn optional_sections_resolve_with_defaults_and_name_bad_keys() {
     assert_eq!(s.kind, SceneKind::Volume);
     assert_eq!(s.physics, FswPhysics::default());
     let text = format!(
-        "{PAPER}\n[physics]\nheat = false\nviscous_solver = \"pcg_jacobi\"\npressure_source = \"number_density\"\nbacking_h_w_m2k = 1000.0\n"
+        "{PAPER}\n[physics]\nheat = false\nviscous_solver = \"pcg_jacobi\"\npressure_source = {{ kind = \"number_density\" }}\nbacking_h_w_m2k = 1000.0\n"
     );
     let s = SceneConfig::parse(&text, "m")
         .unwrap()
@@ -88,4 +88,18 @@ fn optional_sections_resolve_with_defaults_and_name_bad_keys() {
         .unwrap();
     assert_eq!(s.kind, SceneKind::PlanView);
     assert_eq!(s.motion.start.z, 0.0);
+}
+
+#[test]
+fn canonical_text_reads_back_to_the_same_scene() {
+    let text = format!(
+        "{PAPER}\n[physics]\nregularisation = {{ kind = \"shifting\", max_shift = 0.05 }}\npressure_source = {{ kind = \"number_density\", relaxation = 0.5 }}\nsurface = {{ secondary = {{ kind = \"asymmetry\", threshold = 0.15 }} }}\n"
+    );
+    let cfg = SceneConfig::parse(&text, "m").unwrap();
+    let canonical = cfg.canonical();
+    let back = SceneConfig::parse(&canonical, "canonical").unwrap();
+    assert_eq!(back, cfg, "{canonical}");
+    // The default physics reads back too (the unit variants as `{ kind = "none" }`).
+    let plain = SceneConfig::parse(PAPER, "m").unwrap();
+    assert_eq!(SceneConfig::parse(&plain.canonical(), "c").unwrap(), plain);
 }

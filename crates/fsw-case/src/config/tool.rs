@@ -1,10 +1,8 @@
 //! The checks of the `[tool]` section: the probe and shoulder shapes, the tilt and the motion.
 
-use super::{
-    finite_positive, AnyProbe, PlateConfig, ProbeKind, ThreadDirectionConfig, ToolConfig, MM,
-};
+use super::{finite_positive, AnyProbe, PlateConfig, ProbeKind, ToolConfig, MM};
 use crate::error::{short, FswError};
-use crate::motion::{ThreadDirection, ToolMotion};
+use crate::motion::ToolMotion;
 use crate::process::ProcessSchedule;
 use crate::tool::{ConicalProbe, CylindricalProbe, FlatShoulder};
 use nalgebra::Vector3;
@@ -156,10 +154,7 @@ impl ToolConfig {
             t.thread_pitch_mm,
             start,
         )?;
-        motion.thread_direction = match t.thread_direction {
-            ThreadDirectionConfig::TowardTip => ThreadDirection::TowardTip,
-            ThreadDirectionConfig::TowardShoulder => ThreadDirection::TowardShoulder,
-        };
+        motion.thread_direction = t.thread_direction;
         motion.schedule = schedule;
         Ok(motion)
     }

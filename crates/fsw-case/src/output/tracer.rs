@@ -3,8 +3,7 @@
 //! with the probe's outline at the end of the run. Written atomically.
 
 use crate::scene::JointSide;
-use mps_io::atomic::{commit_temporary, temporary_sibling};
-use mps_io::chart::{draw_err, register_bundled_font};
+use mps_io::chart::{draw_err, draw_png, register_bundled_font};
 use mps_io::OutputError;
 use nalgebra::Vector3;
 use plotters::prelude::*;
@@ -87,9 +86,7 @@ pub fn render_tracer_paths(path: &Path, pic: &TracerPicture<'_>) -> Result<(), O
     let (z0, z1) = bounds(&|p| p.z, &[]);
     let panels = if pic.side_view { 2 } else { 1 };
     let width = 560 * panels as u32;
-    let tmp = temporary_sibling(path);
-    let drawn = (|| -> Result<(), OutputError> {
-        let root = BitMapBackend::new(&tmp, (width, 560)).into_drawing_area();
+    draw_png(path, (width, 560), |root| {
         root.fill(&WHITE).map_err(draw_err(path))?;
         let root = root
             .titled(pic.title, ("sans-serif", 18))
@@ -164,10 +161,8 @@ pub fn render_tracer_paths(path: &Path, pic: &TracerPicture<'_>) -> Result<(), O
                     .map_err(draw_err(path))?;
             }
         }
-        root.present().map_err(draw_err(path))?;
         Ok(())
-    })();
-    commit_temporary(&tmp, path, drawn)
+    })
 }
 
 #[cfg(test)]

@@ -4,9 +4,14 @@ use mps_solvers::heat::TimeScheme;
 use mps_solvers::linear::SolverKind;
 use mps_solvers::{MixedSource, NumberDensitySource, PressureSource, SourceInput, StepError};
 use mps_solvers::{ParticleRegularisation, SurfaceDetection, ViscousForm};
+use serde::{Deserialize, Serialize};
 
-/// The PPE source of an FSW run (docs/theory.md, the projection step).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// The PPE source of an FSW run (docs/theory.md, the projection step). In a scene file:
+/// `pressure_source = { kind = "mixed", relaxation = 0.01 }` or
+/// `{ kind = "number_density", relaxation = 1.0 }` (the relaxation optional, with the defaults
+/// of [`MixedSource`] and [`NumberDensitySource`]).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum FswPressureSource {
     /// Number-density source (Koshizuka & Oka), `b = -gamma (rho/dt^2)(n* - n0)/n0`.
     NumberDensity(NumberDensitySource),
@@ -52,17 +57,43 @@ impl PressureSource for FswPressureSource {
 }
 
 /// Physics switches and numerical parameters of an FSW run (SI units).
-#[derive(Debug, Clone, Copy, PartialEq)]
+///
+/// The `[physics]` table of a scene file deserialises into this type directly: every key is
+/// optional (absent keys take the defaults given on each field, those of
+/// [`FswPhysics::default`]), a key that carries a unit is spelled with it (`air_h_w_m2k`,
+/// `ambient_k`, ...; the field docs name the key where it differs from the field), and an unknown
+/// key is refused. [`FswPhysics::validate`] checks the ranges.
+///
+/// ```
+/// use fsw_case::FswPhysics;
+/// let physics: FswPhysics = toml::from_str(
+///     "air_h_w_m2k = 20.0\n\
+///      regularisation = { kind = \"shifting\", max_shift = 0.05 }\n\
+///      surface = { secondary = { kind = \"asymmetry\", threshold = 0.15 } }",
+/// )
+/// .unwrap();
+/// assert_eq!(physics.air_h, 20.0);
+/// assert_eq!(physics.ambient, 293.0); // the default
+/// physics.validate(916.0).unwrap(); // the ranges, the ambient below the solidus (K)
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct FswPhysics {
     /// Plastic heat and conduction on; `false` keeps every particle at [`ambient`](Self::ambient)
     /// (a scene that needs no heat does not pay for it).
     pub heat: bool,
     /// Air heat-transfer coefficient on free-surface particles, W/(m^2 K). Paper: 50.
+    /// Scene key `air_h_w_m2k`.
+    #[serde(rename = "air_h_w_m2k")]
     pub air_h: f64,
     /// Backing-plate heat-transfer coefficient on the plate's bottom layer, W/(m^2 K)
     /// (3-D only). Default 0: adiabatic, as in the paper.
+    /// Scene key `backing_h_w_m2k`.
+    #[serde(rename = "backing_h_w_m2k")]
     pub backing_h: f64,
     /// Ambient and initial temperature `T_inf`, K. Paper: 293.
+    /// Scene key `ambient_k`.
+    #[serde(rename = "ambient_k")]
     pub ambient: f64,
     /// Time scheme of the heat step. Default forward Euler: `alpha dt / l0^2` is about 0.04 at
     /// the paper's step (docs/thermal.md), well inside its limit, which the solver checks every step.
@@ -70,6 +101,8 @@ pub struct FswPhysics {
     /// Compressibility `1/K` on the PPE diagonal, 1/Pa. Default `1/70 GPa` (aluminium's bulk
     /// modulus): keeps the PPE well posed where a cluster of particles touches no free surface
     /// (a clamped plate, the plan view).
+    /// Scene key `compressibility_1_pa`.
+    #[serde(rename = "compressibility_1_pa")]
     pub compressibility: f64,
     /// Effective radius of every operator in units of `l0`. Default 2.1 (the paper: "about 2 l0").
     pub re_over_l0: f64,
@@ -85,7 +118,8 @@ pub struct FswPhysics {
     /// welding) tolerances from 1e-6 to 1e-3 change the mean torque, power, dissipation, plastic
     /// heat and mean temperature under the shoulder by less than 0.02 % (docs/performance_fsw.md).
     pub viscous_tolerance: f64,
-    /// Source of the pressure Poisson equation. Default: mixed, `gamma = 0.01`.
+    /// Source of the pressure Poisson equation. Default: mixed, `gamma = 0.01`. Scene key
+    /// `pressure_source = { kind = "mixed" | "number_density", relaxation = gamma }`.
     pub pressure_source: FswPressureSource,
     /// Solver of the pressure Poisson equation.
     pub pressure_solver: SolverKind,
@@ -101,13 +135,22 @@ pub struct FswPhysics {
     /// run is bitwise the uninterrupted one).
     pub preconditioner_steps: usize,
     /// Gravity (m/s^2) along `-z` in 3-D (ignored in 2-D). Default 9.81.
+    /// Scene key `gravity_m_s2`.
+    #[serde(rename = "gravity_m_s2")]
     pub gravity: f64,
     /// Particle regularisation of the workpiece after every step (none, collisions, Fickian
     /// shifting with Taylor-corrected velocity and temperature; tool and edge particles are
-    /// walls and never move). Default: see [`default_regularisation`].
+    /// walls and never move). Default: see [`default_regularisation`]. Scene key
+    /// `regularisation = { kind = "none" }`, `{ kind = "collision", distance = 0.5,
+    /// restitution = 0.2 }` or `{ kind = "shifting", max_shift = 0.1, coefficient = { kind =
+    /// "spacing", a = 0.2 }, project_at_surface = true, correct_pressure = false }` (every
+    /// parameter optional, with the defaults of [`mps_solvers::Collision`] and
+    /// [`mps_solvers::ParticleShifting`]).
     pub regularisation: ParticleRegularisation,
     /// Free-surface detection of the PPE (`P = 0` particles, which also take the air
-    /// convection). Default `n* < 0.97 n0`, no secondary criterion.
+    /// convection). Default `n* < 0.97 n0`, no secondary criterion. Scene key
+    /// `surface = { beta = 0.97, secondary = { kind = "asymmetry", threshold = 0.15 } }` (or
+    /// `{ kind = "neighbor_count", ratio = 0.85 }`, or `{ kind = "none" }`).
     pub surface: SurfaceDetection,
 }
 

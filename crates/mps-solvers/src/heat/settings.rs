@@ -4,6 +4,11 @@ use super::*;
 
 /// Time discretisation of the heat equation (see the [module docs](crate::heat)).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "snake_case")
+)]
 pub enum TimeScheme {
     /// Forward Euler (`theta = 0`), first order, conditionally stable: refused beyond
     /// [`HeatSettings::stability_limit`].

@@ -18,6 +18,11 @@ use rayon::prelude::*;
 /// by `dt` times the velocity change. Runs at the predicted positions `r*`, before the number
 /// density, as in MPS-Basic.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
 pub struct Collision {
     /// Collision distance as a fraction of `l0`. Default 0.5.
     pub distance: f64,

@@ -286,6 +286,14 @@ impl<const D: usize> Regularisation<D> for NoRegularisation {
 
 /// The regularisation of a [`StepConfig`](crate::StepConfig): one of the three models.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(
+        from = "crate::serde_repr::RegularisationForm",
+        into = "crate::serde_repr::RegularisationForm"
+    )
+)]
 pub enum ParticleRegularisation {
     /// [`NoRegularisation`] (the default).
     #[default]

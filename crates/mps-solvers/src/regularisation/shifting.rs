@@ -114,6 +114,11 @@ use rayon::prelude::*;
 
 /// The diffusion coefficient `D_i` (m^2 per step) of the shift (module docs).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)
+)]
 pub enum ShiftCoefficient {
     /// `D_i = A l0^2` (Lind et al. 2012), `A > 0` dimensionless.
     Spacing {
@@ -140,6 +145,11 @@ impl ShiftCoefficient {
 
 /// Fickian particle shifting (module docs).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
 pub struct ParticleShifting {
     /// The diffusion coefficient. Default `D = 0.2 l0^2` ([`ShiftCoefficient::Spacing`]).
     pub coefficient: ShiftCoefficient,

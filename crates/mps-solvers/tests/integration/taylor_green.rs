@@ -1,6 +1,6 @@
 //! The periodic 2-D Taylor–Green vortex at Re = 100 through the real semi-implicit step
 //! (`mps_solvers::taylor_green`), reduced resolution `N = 32` (the full study, N = 32, 48 and 64, is
-//! `cargo run --release --example taylor_green`, written to `docs/taylor_green.md`).
+//! `cargo run --release --features examples --example taylor_green`, written to `docs/taylor_green.md`).
 
 use mps_solvers::taylor_green::TaylorGreen;
 use mps_solvers::*;
