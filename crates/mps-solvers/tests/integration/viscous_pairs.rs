@@ -225,7 +225,11 @@ fn central_force_form_conserves_angular_momentum() {
     let scale_l = pos.iter().map(|x| x.norm()).fold(0.0, f64::max) * RHO * 1e-3 * n as f64;
     let scale_p = RHO * 1e-3 * n as f64;
     let mut drift = Vec::new();
-    for form in [ViscousForm::Laplacian, ViscousForm::CentralForce] {
+    for form in [
+        ViscousForm::Laplacian,
+        ViscousForm::CentralForce,
+        ViscousForm::LatticeCentralForce,
+    ] {
         let mut im = ImplicitViscosity::new(eta.clone())
             .with_form(form)
             .with_solver(SolverKind::Direct)
@@ -334,8 +338,15 @@ fn recorded_wall_forces_carry_the_couette_shear_stress() {
     // | 3.1 | -1.67 % | -4.10 % |
     // | 4.1 | -3.21 % | -3.19 % |
     //
-    // The central form transmits too little shear on the narrow support (its (d + 2) factor is
-    // the continuum one; the lattice sum at r_e = 2.1 l0 falls short of it).
+    // The central form's shortfall is the square lattice's anisotropy, not its (d + 2)
+    // factor. Its shear response is that of the fourth moment
+    // M_abcd = sum_j w_ij r_a r_b r_c r_d / r^2, whose lattice sums at r_e = 2.1 l0 give a shear
+    // modulus G(theta) = G_iso (1 - 0.1455 cos 4 theta) for shear at angle theta to the lattice
+    // axes (2-D, inverse-distance weight): -14.55 % along the axes (this channel), +14.55 % at
+    // 45 degrees, exact on average, which (d + 2) normalises. A factor normalised on the
+    // axis-aligned shear instead (lambda n0 / (d S), S = sum_j w_ij (x y)^2 / r^2) was tried:
+    // +0.00 % here, but +20.09 % pair torque in the circular Couette check of the FSW crate
+    // (+2.62 % with d + 2), so it was dropped.
     let eta = RHO * NU;
     for (re, form, tolerance) in [
         (2.1, ViscousForm::Laplacian, 0.02),
