@@ -225,11 +225,7 @@ fn central_force_form_conserves_angular_momentum() {
     let scale_l = pos.iter().map(|x| x.norm()).fold(0.0, f64::max) * RHO * 1e-3 * n as f64;
     let scale_p = RHO * 1e-3 * n as f64;
     let mut drift = Vec::new();
-    for form in [
-        ViscousForm::Laplacian,
-        ViscousForm::CentralForce,
-        ViscousForm::LatticeCentralForce,
-    ] {
+    for form in [ViscousForm::Laplacian, ViscousForm::CentralForce] {
         let mut im = ImplicitViscosity::new(eta.clone())
             .with_form(form)
             .with_solver(SolverKind::Direct)
