@@ -122,6 +122,11 @@ fn bad_regularisation_values_name_their_key() {
             "physics.regularisation.restitution",
         ),
         ("max_shift = 0.1", "max_shift"),
+        // The flat keys of earlier versions: refused, with the new spelling.
+        ("regularisation = \"shifting\"", "kind = \"shifting\""),
+        ("max_shift_over_l0 = 0.1", "regularisation = { kind = \"shifting\", max_shift"),
+        ("pressure_relaxation = 0.1", "pressure_source = { kind"),
+        ("surface_asymmetry = 0.1", "secondary = { kind = \"asymmetry\""),
         // The free-surface detection's table follows the same rules.
         (
             "surface = { secondary = { kind = \"none\", threshold = 0.1 } }",

@@ -105,6 +105,41 @@ fn in_range(key: &'static str, value: f64, lo: f64, hi: f64, what: &str) -> Resu
     }
 }
 
+/// The new spelling of a `[physics]` key of earlier versions that the parser's `message`
+/// refuses, or `None`. The flat keys became tables of the parameter types (2026-12-17).
+fn renamed_key_hint(message: &str) -> Option<&'static str> {
+    const RENAMED: [(&str, &str); 6] = [
+        (
+            "max_shift_over_l0",
+            "\n(the shifting keys moved into the regularisation's table: regularisation = { kind = \"shifting\", max_shift = 0.1 })",
+        ),
+        (
+            "shift_coefficient",
+            "\n(the shifting keys moved into the regularisation's table: regularisation = { kind = \"shifting\", coefficient = { kind = \"spacing\", a = 0.2 } })",
+        ),
+        (
+            "pressure_relaxation",
+            "\n(the relaxation moved into the source's table: pressure_source = { kind = \"mixed\", relaxation = 0.01 })",
+        ),
+        (
+            "surface_beta",
+            "\n(the free-surface keys moved into a table: surface = { beta = 0.97 })",
+        ),
+        (
+            "surface_asymmetry",
+            "\n(the free-surface keys moved into a table: surface = { secondary = { kind = \"asymmetry\", threshold = 0.15 } })",
+        ),
+        (
+            "internally tagged enum",
+            "\n(a model with parameters is a table tagged by kind: regularisation = { kind = \"shifting\" }, pressure_source = { kind = \"mixed\" })",
+        ),
+    ];
+    RENAMED
+        .iter()
+        .find(|(key, _)| message.contains(key))
+        .map(|&(_, hint)| hint)
+}
+
 /// A whole scene file.
 #[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -211,9 +246,15 @@ impl ValidatedScene {
 impl SceneConfig {
     /// Parses TOML text; `path` only labels the error messages.
     pub fn parse(text: &str, path: &str) -> Result<Self, SceneError> {
-        toml::from_str(text).map_err(|e| SceneError::Parse {
-            path: path.to_string(),
-            message: e.to_string(),
+        toml::from_str(text).map_err(|e| {
+            let mut message = e.to_string();
+            if let Some(hint) = renamed_key_hint(&message) {
+                message.push_str(hint);
+            }
+            SceneError::Parse {
+                path: path.to_string(),
+                message,
+            }
         })
     }
 
