@@ -134,6 +134,8 @@ fn stop_and_resume(scene: &ValidatedScene, dir: &Path, stop_at: u64) {
         text.starts_with("status                interrupted"),
         "{text}"
     );
+    // Stopped before the second half, the means are said to be missing, not printed as NaN.
+    assert!(!text.contains("NaN"), "{text}");
     assert!(dir.join(CHECKPOINT_FILE).exists());
     let mut first = None;
     let s = resume_run(dir, &RunOptions::default(), &mut |p| {
@@ -340,6 +342,7 @@ fn ctrl_c_checkpoints_writes_the_summary_and_exits_130() {
         summary.starts_with("status                interrupted"),
         "{summary}"
     );
+    assert!(!summary.contains("NaN"), "{summary}");
     for f in [
         CHECKPOINT_FILE,
         "temperature.png",

@@ -97,20 +97,29 @@ impl std::fmt::Display for RunSummary {
             self.wall_seconds / self.steps.max(1) as f64
         )?;
         writeln!(f, "peak temperature      {:.1} K", self.peak_temperature)?;
-        writeln!(
-            f,
-            "mean torque           {:.3} {} (second half of the run)",
-            self.mean_torque,
-            unit("N m", "N m/m")
-        )?;
-        writeln!(
-            f,
-            "mean power omega M    {:.1} {} (dissipation {:.1})",
-            self.mean_power,
-            unit("W", "W/m"),
-            self.mean_dissipation
-        )?;
-        if self.mean_friction_heat != 0.0 {
+        if self.mean_torque.is_finite() {
+            writeln!(
+                f,
+                "mean torque           {:.3} {} (second half of the run)",
+                self.mean_torque,
+                unit("N m", "N m/m")
+            )?;
+            writeln!(
+                f,
+                "mean power omega M    {:.1} {} (dissipation {:.1})",
+                self.mean_power,
+                unit("W", "W/m"),
+                self.mean_dissipation
+            )?;
+        } else {
+            // No step of the second half was run (an interrupted run): no mean to give.
+            writeln!(
+                f,
+                "mean torque, power    not yet: the means are over the second half of the run (steps after {}), which it has not reached",
+                self.total_steps / 2
+            )?;
+        }
+        if self.mean_friction_heat.is_finite() && self.mean_friction_heat != 0.0 {
             writeln!(
                 f,
                 "mean friction heat    {:.1} {} (second half of the run)",
