@@ -39,6 +39,15 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     }
 }
 
+/// [`write_atomic`] for an output file: a failure becomes an [`OutputError::Io`](crate::OutputError::Io)
+/// naming `path`.
+pub fn write_output(path: &Path, bytes: &[u8]) -> Result<(), crate::OutputError> {
+    write_atomic(path, bytes).map_err(|source| crate::OutputError::Io {
+        path: path.display().to_string(),
+        source,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

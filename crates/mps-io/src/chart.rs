@@ -1,7 +1,7 @@
 //! PNG charts drawn with plotters' bitmap backend and a bundled font (DejaVu Sans), so that
 //! they render on a fresh machine with nothing installed beyond cargo.
 
-use crate::atomic::write_atomic;
+use crate::atomic::write_output;
 use crate::OutputError;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -84,10 +84,7 @@ pub fn draw_png(
         .write_header()
         .and_then(|mut writer| writer.write_image_data(&pixels))
         .map_err(draw_err(path))?;
-    write_atomic(path, &bytes).map_err(|source| OutputError::Io {
-        path: path.display().to_string(),
-        source,
-    })
+    write_output(path, &bytes)
 }
 
 /// Axis scales of a chart.

@@ -20,7 +20,7 @@ pub mod section;
 pub mod series;
 pub mod vtu;
 
-pub use atomic::{temporary_sibling, write_atomic};
+pub use atomic::{temporary_sibling, write_atomic, write_output};
 #[cfg(feature = "plot")]
 pub use section::{
     render_section, ColourMap, SectionFill, SectionImage, SectionPlane, SectionSamples,

@@ -1,7 +1,7 @@
 //! A CSV time series, one row per output step, rewritten atomically after every row so that an
 //! interrupted run leaves a complete file.
 
-use crate::atomic::write_atomic;
+use crate::atomic::write_output;
 use crate::OutputError;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -43,10 +43,7 @@ impl TimeSeries {
     }
     /// Writes the file (atomically) with the rows so far.
     pub fn write(&self) -> Result<(), OutputError> {
-        write_atomic(&self.path, self.to_csv().as_bytes()).map_err(|source| OutputError::Io {
-            path: self.path.display().to_string(),
-            source,
-        })
+        write_output(&self.path, self.to_csv().as_bytes())
     }
     /// The rows so far.
     pub fn rows(&self) -> &[Vec<f64>] {

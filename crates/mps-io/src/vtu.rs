@@ -3,7 +3,7 @@
 //!
 //! Binary appended data keeps files small and fast to write; 2-D data is written with `z = 0`.
 
-use crate::atomic::write_atomic;
+use crate::atomic::write_output;
 use crate::OutputError;
 use nalgebra::SVector;
 use std::fmt::Write as _;
@@ -164,10 +164,7 @@ impl<'a, const D: usize> ParticleFrame<'a, D> {
 
     /// Writes the frame to `path` atomically.
     pub fn write(&self, path: &Path) -> Result<(), OutputError> {
-        write_atomic(path, &self.to_bytes()).map_err(|source| OutputError::Io {
-            path: path.display().to_string(),
-            source,
-        })
+        write_output(path, &self.to_bytes())
     }
 }
 
@@ -203,10 +200,7 @@ impl PvdIndex {
             );
         }
         xml.push_str("  </Collection>\n</VTKFile>\n");
-        write_atomic(&self.path, xml.as_bytes()).map_err(|source| OutputError::Io {
-            path: self.path.display().to_string(),
-            source,
-        })
+        write_output(&self.path, xml.as_bytes())
     }
     /// Number of frames recorded.
     pub fn len(&self) -> usize {

@@ -378,12 +378,7 @@ impl<'a, const D: usize> Driver<'a, D> {
             out_dir: out_dir.to_path_buf(),
         };
         let path = out_dir.join(SUMMARY_FILE);
-        write_atomic(&path, format!("{summary}\n").as_bytes()).map_err(|source| {
-            OutputError::Io {
-                path: path.display().to_string(),
-                source,
-            }
-        })?;
+        write_output(&path, format!("{summary}\n").as_bytes())?;
         if status == RunStatus::Finished {
             let _ = std::fs::remove_file(out_dir.join(CHECKPOINT_FILE));
         }

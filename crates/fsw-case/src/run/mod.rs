@@ -38,8 +38,8 @@ use crate::motion::ToolMotion;
 use crate::observers::Observers;
 use crate::output::chart::{line_panels, Axes, Panel, Series};
 use crate::output::{
-    render_section, write_atomic, OutputError, ParticleFrame, PvdIndex, SectionFill, SectionImage,
-    SectionPlane, TimeSeries,
+    render_section, write_atomic, write_output, OutputError, ParticleFrame, PvdIndex, SectionFill,
+    SectionImage, SectionPlane, TimeSeries,
 };
 use crate::process::Phase;
 use crate::rundir::{self, FAILURE_FRAME, SCENE_FILE, SUMMARY_FILE};
@@ -247,10 +247,7 @@ pub fn run_scene_with(
         .clone()
         .unwrap_or_else(|| scene.config.canonical());
     let path = out_dir.join(SCENE_FILE);
-    write_atomic(&path, text.as_bytes()).map_err(|source| OutputError::Io {
-        path: path.display().to_string(),
-        source,
-    })?;
+    write_output(&path, text.as_bytes())?;
     start(scene, out_dir, options, false, progress)
 }
 

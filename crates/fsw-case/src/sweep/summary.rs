@@ -3,7 +3,7 @@
 
 use super::{HEAT_INPUT_EXPONENT_RANGE, SWEEP_COLUMNS};
 use crate::output::chart::{line_panels, Axes, Panel, Series};
-use crate::output::{write_atomic, OutputError};
+use crate::output::{write_output, OutputError};
 use crate::run::{RunStatus, RunSummary};
 use std::path::{Path, PathBuf};
 
@@ -208,10 +208,6 @@ impl SweepSummary {
     /// Writes `sweep.csv`, `sweep.txt` and (with at least one finished point) `sweep.png`
     /// into `dir`, each atomically.
     pub fn write(&self, dir: &Path) -> Result<(), OutputError> {
-        let io = |path: &Path| {
-            let p = path.display().to_string();
-            move |source| OutputError::Io { path: p, source }
-        };
         let mut csv = format!("{},{}\n", self.key, SWEEP_COLUMNS.join(","));
         for r in self.rows() {
             let line: Vec<String> = r.iter().map(|v| format!("{v:e}")).collect();
@@ -219,9 +215,9 @@ impl SweepSummary {
             csv.push('\n');
         }
         let path = dir.join("sweep.csv");
-        write_atomic(&path, csv.as_bytes()).map_err(io(&path))?;
+        write_output(&path, csv.as_bytes())?;
         let path = dir.join("sweep.txt");
-        write_atomic(&path, self.report().as_bytes()).map_err(io(&path))?;
+        write_output(&path, self.report().as_bytes())?;
         let done: Vec<(f64, &RunSummary)> = self.finished().collect();
         if done.is_empty() {
             return Ok(());
