@@ -23,6 +23,7 @@ use mps_fsw::mps_solvers::linear::{
     DirectCholesky, LinearOperator, LinearSolver, MatrixFreeOperator, Pcg, SolverSettings,
     UnknownMap,
 };
+use mps_fsw::mps_solvers::water_column::{mps_basic_config, mps_basic_dt, mps_basic_step};
 use mps_fsw::mps_solvers::*;
 use nalgebra::SVector;
 use rayon::prelude::*;
@@ -43,15 +44,6 @@ fn tank<const D: usize>(c: &Case<D>) -> Result<Particles<D>, StepError> {
     Particles::<D>::tank(c.l0, c.tank.map(nodes), c.column.map(nodes), 2, 2)
 }
 
-fn config<const D: usize>(l0: f64) -> StepConfig<D> {
-    let mut g = SVector::<f64, D>::zeros();
-    g[D - 1] = -9.81;
-    let mut cfg = StepConfig::new(l0, 1000.0, g, TimeStepControl::Fixed(1e-3 * l0 / 0.025));
-    cfg.pressure.compressibility = 0.45e-9;
-    cfg.regularisation = ParticleRegularisation::Collision(Collision::default());
-    cfg
-}
-
 /// Mean ms per step, PPE iterations per step and PPE solve ms per step over `steps` steps.
 fn time_steps<const D: usize, L: LinearSolver>(
     c: &Case<D>,
@@ -60,15 +52,7 @@ fn time_steps<const D: usize, L: LinearSolver>(
 ) -> Result<(usize, f64, f64, f64, f64), StepError> {
     let mut p = tank(c)?;
     let n = p.len();
-    let mut step = SemiImplicitStep::new(
-        config::<D>(c.l0),
-        InverseDistance,
-        ExplicitViscosity::uniform(n, 1000.0 * 1e-6),
-        NumberDensitySource { relaxation: 0.2 },
-        MinimumValue(StandardGradient),
-        solver,
-        StaticWalls,
-    )?;
+    let mut step = mps_basic_step(mps_basic_config::<D>(c.l0, mps_basic_dt(c.l0)), n, solver)?;
     let (mut it, mut solve, mut unknowns) = (0usize, 0.0, 0usize);
     let start = Instant::now();
     for _ in 0..steps {

@@ -15,91 +15,14 @@
 //! Run: `cargo run --release --features examples --example couette_poiseuille`
 
 use mps_fsw::mps_solvers::linear::SolverKind;
-use mps_fsw::mps_solvers::timestep::lattice_viscous_rate;
 use mps_fsw::mps_solvers::viscous::channel::*;
+use mps_fsw::mps_solvers::viscous::morris::{
+    startup_dt, variable_viscosity_poiseuille_run, MorrisFlow, HEIGHT as H, NU, RHO,
+};
 use mps_fsw::mps_solvers::viscous::*;
 use mps_fsw::output::write_atomic;
 use std::fmt::Write as _;
 use std::path::Path;
-
-const H: f64 = 1e-3;
-const NU: f64 = 1e-6;
-const RHO: f64 = 1000.0;
-const F: f64 = 2e-4;
-const V0: f64 = 2.5e-5;
-
-#[derive(Clone, Copy, PartialEq, Debug)]
-enum Flow {
-    Poiseuille,
-    Couette,
-}
-
-impl Flow {
-    fn table(self) -> Vec<ProfileSample> {
-        let text = match self {
-            Flow::Poiseuille => include_str!(
-                "../crates/mps-solvers/tests/integration/data/morris1997_poiseuille_startup_series.csv"
-            ),
-            Flow::Couette => include_str!(
-                "../crates/mps-solvers/tests/integration/data/morris1997_couette_startup_series.csv"
-            ),
-        };
-        parse_profile_table(text).unwrap_or_default()
-    }
-    fn gx(self) -> f64 {
-        if self == Flow::Poiseuille {
-            F
-        } else {
-            0.0
-        }
-    }
-    fn top(self) -> f64 {
-        if self == Flow::Couette {
-            V0
-        } else {
-            0.0
-        }
-    }
-}
-
-struct Run {
-    errors: Vec<(f64, f64)>,
-    summary: RunSummary,
-}
-
-fn startup<V: ViscousTerm<2>>(
-    ch: &PeriodicChannel,
-    model: &mut V,
-    flow: Flow,
-    dt: f64,
-) -> Result<Run, Box<dyn std::error::Error>> {
-    let table = flow.table();
-    let mut times: Vec<f64> = Vec::new();
-    for s in &table {
-        if !times.contains(&s.t) {
-            times.push(s.t);
-        }
-    }
-    let mut u = ch.initial_velocity(0.0, flow.top());
-    let mut t_now = 0.0;
-    let mut errors = Vec::new();
-    let mut total = RunSummary::default();
-    for t in times {
-        let target = if t.is_infinite() { 2.0 * H * H / NU } else { t };
-        let steps = ((target - t_now) / dt).round() as usize;
-        let s = ch.advance(model, RHO, flow.gx(), dt, steps, &mut u)?;
-        total.steps += s.steps;
-        total.iterations += s.iterations;
-        total.max_iterations = total.max_iterations.max(s.max_iterations);
-        total.seconds += s.seconds;
-        t_now += steps as f64 * dt;
-        errors.push((t, ch.table_error(&u, flow.top(), &table, t)));
-    }
-    Ok(Run {
-        errors,
-        summary: total,
-    })
-}
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut md = String::new();
@@ -112,20 +35,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for rows in [20usize, 40, 80] {
         let ch = PeriodicChannel::new(H, rows, 4, 2.1)?;
         let n = ch.len();
-        let rate = lattice_viscous_rate(2, NU, ch.constants.lambda);
-        let dt = 0.0225 / (0.0225 * rate / 0.9).ceil();
+        let dt = startup_dt(&ch);
         writeln!(md, "## l0 = H/{rows} ({n} particles incl. walls and images, {} fluid unknowns), dt = {dt:.4e} s (nu dt/l0^2 = {:.3})\n", ch.kind.iter().filter(|k| **k == ChannelParticle::Fluid).count(), NU * dt / (ch.l0 * ch.l0))?;
         writeln!(md, "| flow | method | t = 0.0225 s | 0.045 s | 0.1125 s | 0.225 s | steady | steps | PCG iterations (total / max per solve) | seconds |")?;
         writeln!(md, "|---|---|---|---|---|---|---|---|---|---|")?;
-        for flow in [Flow::Poiseuille, Flow::Couette] {
+        for flow in MorrisFlow::BOTH {
             let mut ex = ExplicitViscosity::uniform(n, RHO * NU).with_images(ch.images.clone());
-            let e = startup(&ch, &mut ex, flow, dt)?;
+            let e = flow.startup(&ch, &mut ex, dt)?;
             let mut im = ImplicitViscosity::uniform(n, RHO * NU).with_images(ch.images.clone());
-            let i = startup(&ch, &mut im, flow, dt)?;
+            let i = flow.startup(&ch, &mut im, dt)?;
             let mut cn = ImplicitViscosity::uniform(n, RHO * NU)
                 .with_images(ch.images.clone())
                 .with_theta(0.5);
-            let c = startup(&ch, &mut cn, flow, dt)?;
+            let c = flow.startup(&ch, &mut cn, dt)?;
             for (name, r) in [("explicit", &e), ("implicit", &i), ("implicit CN", &c)] {
                 let cells: Vec<String> = r
                     .errors
@@ -161,21 +83,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     writeln!(md, "|---|---|---|---|---|")?;
     for rows in [20usize, 40, 80, 160] {
         let ch = PeriodicChannel::new(H, rows, 4, 2.1)?;
-        let eta0 = RHO * NU;
-        let eta = ch.field(|y| eta0 * 10f64.powf(4.0 * y / H));
-        let exact = |y: f64| variable_viscosity_poiseuille(y, H, RHO, F, eta0, 4.0);
         let mut res = Vec::new();
         for solver in [
             SolverKind::PcgJacobi,
             SolverKind::PcgIc0,
             SolverKind::Direct,
         ] {
-            let mut im = ImplicitViscosity::new(eta.clone())
-                .with_images(ch.images.clone())
-                .with_solver(solver);
-            let mut u = ch.initial_velocity(0.0, 0.0);
-            let s = ch.advance(&mut im, RHO, F, 1e3 * H * H / NU, 5, &mut u)?;
-            res.push((ch.relative_l2(&u, exact), s.iterations));
+            let run = variable_viscosity_poiseuille_run(&ch, 4.0, solver)?;
+            res.push((run.error, run.summary.iterations));
         }
         println!(
             "variable viscosity rows={rows}: rel L2 {:.3e} (Jacobi), {:.3e} (direct)",

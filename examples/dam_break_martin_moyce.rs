@@ -13,38 +13,9 @@
 //! IC(0)-PCG at relative tolerance 1e-3 (env `PPE_RTOL`), radii 3.1 / 2.1 / 3.1 l0,
 //! `dt = 1e-3 s * l0 / 0.025 m`.
 
-#[path = "common/dam_break.rs"]
-mod dam_break;
-
-use dam_break::{mps_basic_dt, mps_basic_step};
 use mps_fsw::mps_solvers::linear::{Pcg, SolverSettings};
+use mps_fsw::mps_solvers::water_column::*;
 use mps_fsw::mps_solvers::*;
-
-/// Martin & Moyce (1952) Table 2, n^2 = 2 (via `data/martin_moyce_1952_n2_2_front.csv`):
-/// `(T, Z)`; the first row is the initial condition.
-const MARTIN_MOYCE: [(f64, f64); 16] = [
-    (0.00, 1.00),
-    (0.41, 1.11),
-    (0.84, 1.22),
-    (1.19, 1.44),
-    (1.43, 1.67),
-    (1.63, 1.89),
-    (1.83, 2.11),
-    (1.98, 2.33),
-    (2.20, 2.56),
-    (2.32, 2.78),
-    (2.51, 3.00),
-    (2.65, 3.22),
-    (2.83, 3.44),
-    (2.98, 3.67),
-    (3.11, 3.89),
-    (3.33, 4.11),
-];
-
-/// Experimental gate-removal delay in `T` (Lethe's dam-break example shifts the simulated time by
-/// this before comparing with Martin & Moyce; see the header of the shared CSV): the simulation
-/// at `T - GATE_DELAY` is compared with the measurement at `T`.
-const GATE_DELAY: f64 = 0.175;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let n_a: usize = std::env::args()
@@ -59,31 +30,25 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .unwrap_or(1e-3);
     let a = 0.25;
     let l0 = a / n_a as f64;
-    let g = 9.81;
+    let g = GRAVITY;
     let tank = (4.4 * n_a as f64).round() as usize;
     let mut p = Particles::<2>::tank(l0, [tank, 3 * n_a], [n_a, 2 * n_a], 2, 2)?;
     let dt = mps_basic_dt(l0);
     let mut step = mps_basic_step(
-        l0,
+        mps_basic_config(l0, dt),
         p.len(),
         Pcg::ic0(SolverSettings::with_relative_tolerance(rtol)),
     )?;
     let t_scale = (2.0 * g / a).sqrt();
-    let front = |p: &Particles<2>| {
-        let xmax = (0..p.len())
-            .filter(|&i| p.kind[i] == ParticleKind::Fluid)
-            .map(|i| p.position[i].x)
-            .fold(f64::MIN, f64::max);
-        (xmax + l0) / a
-    };
-    let mut history = vec![(0.0, front(&p))];
+    let mut history = FrontHistory::new();
+    history.push(0.0, surge_front(&p, l0, a));
     let t_end = 3.0 / t_scale;
     let wall = std::time::Instant::now();
     let mut iters = 0usize;
     while step.time() < t_end {
         let r = step.step(&mut p)?;
         iters += r.pressure.iterations;
-        history.push((r.time * t_scale, front(&p)));
+        history.push(r.time * t_scale, surge_front(&p, l0, a));
     }
     let steps = step.steps();
     println!(
@@ -94,35 +59,24 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         1e3 * wall.elapsed().as_secs_f64() / steps as f64,
         iters as f64 / steps as f64
     );
-    let z_at = |t: f64| {
-        let k = history
-            .partition_point(|h| h.0 < t)
-            .clamp(1, history.len() - 1);
-        let (t0, z0) = history[k - 1];
-        let (t1, z1) = history[k];
-        z0 + (z1 - z0) * (t - t0) / (t1 - t0).max(1e-300)
-    };
     println!(
         "| T | Z (Martin & Moyce) | Z (MPS, raw) | error raw | Z (MPS at T - {GATE_DELAY}) | error with gate delay |"
     );
     println!("|---|---|---|---|---|---|");
-    let (mut worst, mut worst_raw): (f64, f64) = (0.0, 0.0);
     for &(t, z) in &MARTIN_MOYCE[1..] {
         if t > 3.0 {
             break;
         }
-        let zr = z_at(t);
-        let zs = z_at((t - GATE_DELAY).max(0.0));
-        if t <= 2.5 {
-            worst = worst.max((zs - z).abs());
-            worst_raw = worst_raw.max((zr - z).abs());
-        }
+        let zr = history.at(t);
+        let zs = history.at((t - GATE_DELAY).max(0.0));
         println!(
             "| {t:.2} | {z:.2} | {zr:.3} | {:+.3} | {zs:.3} | {:+.3} |",
             zr - z,
             zs - z
         );
     }
+    let worst = history.worst_error(GATE_DELAY, 2.5);
+    let worst_raw = history.worst_error(0.0, 2.5);
     println!(
         "largest |error| for T <= 2.5: {worst_raw:.3} raw, {worst:.3} with the gate delay (limit 0.15)"
     );

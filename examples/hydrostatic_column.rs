@@ -11,10 +11,11 @@
 //! of fluid particles whose centre lies beyond the nominal wall surface (half a spacing outside
 //! the outermost fluid node).
 
-use mps_fsw::mps_kernels::{InverseDistance, MinimumValue, StandardGradient};
 use mps_fsw::mps_solvers::linear::{Pcg, SolverSettings};
+use mps_fsw::mps_solvers::water_column::{
+    mps_basic_config, mps_basic_step, settled_bottom_pressure, GRAVITY, WATER_DENSITY,
+};
 use mps_fsw::mps_solvers::*;
-use nalgebra::SVector;
 
 fn run<const D: usize>(
     l0: f64,
@@ -22,61 +23,25 @@ fn run<const D: usize>(
     height: usize,
     steps: usize,
 ) -> Result<(), Box<dyn std::error::Error>> {
-    let (rho, g) = (1000.0, 9.81);
+    let (rho, g) = (WATER_DENSITY, GRAVITY);
     let mut tank = [width; D];
     tank[D - 1] = height + 4;
     let mut fluid = [width; D];
     fluid[D - 1] = height;
     let mut p = Particles::<D>::tank(l0, tank, fluid, 2, 2)?;
-    let mut gravity = SVector::<f64, D>::zeros();
-    gravity[D - 1] = -g;
-    let dt = 1e-3;
-    let mut cfg = StepConfig::new(l0, rho, gravity, TimeStepControl::Fixed(dt));
+    let mut cfg = mps_basic_config::<D>(l0, 1e-3);
     if D == 3 {
         // 3-D: r_e = 2.1 l0 for every operator (32 lattice neighbours instead of 120 at 3.1 l0).
         cfg.r_e_density = 2.1 * l0;
         cfg.r_e_laplacian = 2.1 * l0;
     }
-    cfg.pressure.compressibility = 0.45e-9;
-    cfg.regularisation = ParticleRegularisation::Collision(Collision::default());
-    let mut step = SemiImplicitStep::new(
+    let mut step = mps_basic_step(
         cfg,
-        InverseDistance,
-        ExplicitViscosity::uniform(p.len(), rho * 1e-6),
-        NumberDensitySource { relaxation: 0.2 },
-        MinimumValue(StandardGradient),
+        p.len(),
         Pcg::ic0(SolverSettings::with_relative_tolerance(1e-6)),
-        StaticWalls,
     )?;
-    let v = D - 1;
     let wall = std::time::Instant::now();
-    let (mut acc_p, mut acc_h, mut count) = (0.0, 0.0, 0usize);
-    for k in 0..steps {
-        step.step(&mut p)?;
-        if k >= steps * 2 / 3 {
-            let fl: Vec<usize> = (0..p.len())
-                .filter(|&i| p.kind[i] == ParticleKind::Fluid)
-                .collect();
-            let ymin = fl
-                .iter()
-                .map(|&i| p.position[i][v])
-                .fold(f64::MAX, f64::min);
-            let ymax = fl
-                .iter()
-                .map(|&i| p.position[i][v])
-                .fold(f64::MIN, f64::max);
-            let bottom: Vec<f64> = fl
-                .iter()
-                .filter(|&&i| p.position[i][v] < ymin + 0.5 * l0)
-                .map(|&i| p.pressure[i])
-                .collect();
-            acc_p += bottom.iter().sum::<f64>() / bottom.len() as f64;
-            acc_h += ymax - ymin;
-            count += 1;
-        }
-    }
-    let pb = acc_p / count as f64;
-    let h = acc_h / count as f64;
+    let (pb, h) = settled_bottom_pressure(&mut step, &mut p, l0, steps)?;
     let h0 = (height as f64 - 0.5) * l0;
     let err = pb / (rho * g * h0) - 1.0;
     let escaped: Vec<usize> = (0..p.len())

@@ -16,29 +16,29 @@ use mps_fsw::mps_solvers::error::StepError;
 use mps_fsw::mps_solvers::linear::SolverKind;
 use mps_fsw::mps_solvers::timestep::lattice_viscous_rate;
 use mps_fsw::mps_solvers::viscous::channel::*;
+use mps_fsw::mps_solvers::viscous::morris::{MorrisFlow, HEIGHT as H, NU, RHO};
 use mps_fsw::mps_solvers::viscous::*;
 use mps_fsw::output::write_atomic;
 use nalgebra::Vector2;
 use std::fmt::Write as _;
 use std::path::Path;
 
-const H: f64 = 1e-3;
-const NU: f64 = 1e-6;
-const RHO: f64 = 1000.0;
-const F: f64 = 2e-4;
-const V0: f64 = 2.5e-5;
 const ROWS: usize = 40;
 
 fn classify(ch: &PeriodicChannel, u: &[Vector2<f64>], exact: &dyn Fn(f64) -> f64) -> (String, f64) {
     let err = ch.relative_l2(u, exact);
-    let s = if !err.is_finite() {
+    (verdict(err), err)
+}
+
+/// The class of a run with steady relative L2 error `err`.
+fn verdict(err: f64) -> String {
+    if !err.is_finite() {
         "failed (non-finite)".to_string()
     } else if err <= 0.01 {
         "accurate".to_string()
     } else {
         "stable, inaccurate".to_string()
-    };
-    (s, err)
+    }
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -57,19 +57,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     writeln!(md, "Legend: **accurate** = steady error <= 1 %; **refused** = `StepError::StabilityLimit` at the first step (value/max of the bound); **failed** = forced explicit run reached NaN or a speed 1e6 x the steady maximum.\n")?;
     writeln!(md, "| flow | nu dt / l0^2 | dt (s) | steps | implicit Jacobi-PCG | iters (total / max) | s | implicit IC(0)-PCG | iters | implicit direct | explicit (checked) | explicit (forced) |")?;
     writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|")?;
-    for (flow, gx, top) in [("Poiseuille", F, 0.0), ("Couette", 0.0, V0)] {
-        let exact = move |y: f64| {
-            if gx > 0.0 {
-                poiseuille_startup(y, f64::INFINITY, H, NU, F)
-            } else {
-                couette_startup(y, f64::INFINITY, H, NU, V0)
-            }
-        };
-        let umax = if gx > 0.0 { F * H * H / (8.0 * NU) } else { V0 };
+    for flow in MorrisFlow::BOTH {
+        let (gx, top) = (flow.body_acceleration(), flow.top_speed());
+        let exact = move |y: f64| flow.exact(y, f64::INFINITY);
+        let umax = flow.steady_max_speed();
         for number in [0.1, 0.3, 0.45, 0.6, 1.0, 1e2, 1e4, 1e6] {
             let dt = number * l0 * l0 / NU;
-            let steps = ((2.0 * H * H / NU / dt).ceil() as usize).max(5);
-            let mut row = format!("| {flow} | {number:e} | {dt:.3e} | {steps} |");
+            let steps = MorrisFlow::steady_steps(dt);
+            let mut row = format!("| {flow:?} | {number:e} | {dt:.3e} | {steps} |");
             for solver in [
                 SolverKind::PcgJacobi,
                 SolverKind::PcgIc0,
@@ -78,10 +73,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let mut im = ImplicitViscosity::uniform(n, RHO * NU)
                     .with_images(ch.images.clone())
                     .with_solver(solver);
-                let mut u = ch.initial_velocity(0.0, top);
-                match ch.advance(&mut im, RHO, gx, dt, steps, &mut u) {
-                    Ok(s) => {
-                        let (c, e) = classify(&ch, &u, &exact);
+                match flow.steady(&ch, &mut im, dt) {
+                    Ok(run) => {
+                        let (c, e, s) = (verdict(run.error), run.error, run.summary);
                         write!(row, " {c} ({:.3} %) |", 100.0 * e)?;
                         if solver != SolverKind::Direct {
                             write!(row, " {} / {} |", s.iterations, s.max_iterations)?;
@@ -89,19 +83,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         if solver == SolverKind::PcgJacobi {
                             write!(row, " {:.2e} |", s.seconds)?;
                         }
-                        println!("{flow} {number:e} implicit {solver:?}: {c} {e:.3e}, {} iterations, {:.3} s", s.iterations, s.seconds);
+                        println!("{flow:?} {number:e} implicit {solver:?}: {c} {e:.3e}, {} iterations, {:.3} s", s.iterations, s.seconds);
                     }
                     Err(e) => write!(row, " failed: {e} | - |")?,
                 }
             }
             // Explicit, checked.
             let mut ex = ExplicitViscosity::uniform(n, RHO * NU).with_images(ch.images.clone());
-            let mut u = ch.initial_velocity(0.0, top);
-            match ch.advance(&mut ex, RHO, gx, dt, steps, &mut u) {
-                Ok(_) => {
-                    let (c, e) = classify(&ch, &u, &exact);
-                    write!(row, " {c} ({:.3} %) |", 100.0 * e)?;
-                }
+            match flow.steady(&ch, &mut ex, dt) {
+                Ok(run) => write!(
+                    row,
+                    " {} ({:.3} %) |",
+                    verdict(run.error),
+                    100.0 * run.error
+                )?,
                 Err(StepError::StabilityLimit { value, max, .. }) => {
                     write!(row, " refused ({value:.3} > {max}) |")?
                 }

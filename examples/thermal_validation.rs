@@ -11,6 +11,9 @@
 
 use mps_fsw::materials::{self, ThermalProperties};
 use mps_fsw::mps_kernels::*;
+use mps_fsw::mps_solvers::heat::analytic::{
+    ContactBody, GaussianPulse, HeatLattice, SemiInfiniteSolid, TwoBodyContact,
+};
 use mps_fsw::mps_solvers::heat::{
     HeatError, HeatSettings, HeatSolver, ThermalParticles, TimeScheme,
 };
@@ -30,61 +33,6 @@ type ThreeAndProfile = (f64, f64, f64, Profile);
 const L0: f64 = 1e-3;
 const K_AL: f64 = 234.0;
 const C_AL: f64 = 2710.0 * 900.0;
-
-/// Complementary error function (Numerical Recipes `erfcc`, |relative error| < 1.2e-7).
-fn erfc(x: f64) -> f64 {
-    let z = x.abs();
-    let t = 1.0 / (1.0 + 0.5 * z);
-    let p = -z * z - 1.265_512_23
-        + t * (1.000_023_68
-            + t * (0.374_091_96
-                + t * (0.096_784_18
-                    + t * (-0.186_288_06
-                        + t * (0.278_868_07
-                            + t * (-1.135_203_98
-                                + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
-    let a = t * p.exp();
-    if x >= 0.0 {
-        a
-    } else {
-        2.0 - a
-    }
-}
-
-fn erf(x: f64) -> f64 {
-    1.0 - erfc(x)
-}
-
-struct Scene<const D: usize> {
-    re: f64,
-    pos: Vec<SVector<f64, D>>,
-    list: NeighborList,
-    consts: LatticeConstants,
-}
-
-impl<const D: usize> Scene<D> {
-    fn lattice(counts: [usize; D], origin: SVector<f64, D>) -> Res<Self> {
-        let re = 2.1 * L0;
-        let pos = regular_lattice::<D>(counts, L0, origin)?;
-        let list = NeighborSearch::<D>::new(re)?.build(&pos)?;
-        let consts = LatticeConstants::compute::<D, _>(&InverseDistance, re, L0)?;
-        Ok(Self {
-            re,
-            pos,
-            list,
-            consts,
-        })
-    }
-    fn ctx(&self) -> Res<OperatorContext<'_, D, InverseDistance>> {
-        Ok(OperatorContext::new(
-            &self.pos,
-            &self.list,
-            InverseDistance,
-            self.re,
-            self.consts,
-        )?)
-    }
-}
 
 /// One row of the error table.
 struct Row {
@@ -115,36 +63,41 @@ fn run<const D: usize>(
     Ok(it)
 }
 
+/// A1100 strip at 300 K with 3 fixed layers at 400 K: `length` columns of unknowns, `width` rows.
+fn strip(length: usize, width: usize) -> SemiInfiniteSolid {
+    SemiInfiniteSolid {
+        fixed_layers: 3,
+        length,
+        width,
+        initial: 300.0,
+        surface: 400.0,
+        k: K_AL,
+        rho_cp: C_AL,
+    }
+}
+
 /// Semi-infinite solid (2-D strip, 3 fixed layers, surface at x_s = -l0). Returns (max error over
 /// all unknowns, max error on the centre rows, max error on the two side rows, profile of the
 /// centre row at the end) as fractions of the step.
 fn semi_infinite(scheme: TimeScheme, dt_fraction: f64) -> Res<ThreeAndProfile> {
-    let (nf, nx, ny) = (3usize, 160usize, 24usize);
-    let scene = Scene::<2>::lattice([nf + nx, ny], SVector::from([-(nf as f64) * L0, 0.0]))?;
-    let ctx = scene.ctx()?;
-    let (t0, ts) = (300.0, 400.0);
-    let mut p = ThermalParticles::uniform(scene.pos.len(), K_AL, C_AL, 293.0)?;
-    let mut t = vec![t0; scene.pos.len()];
-    for (i, x) in scene.pos.iter().enumerate() {
-        if x.x < -0.5 * L0 {
-            p.fixed[i] = true;
-            t[i] = ts;
-        }
-    }
-    let alpha = K_AL / C_AL;
+    let ny = 24usize;
+    let case = strip(160, ny);
+    let scene = case.lattice(L0)?;
+    let ctx = scene.context()?;
+    let (p, mut t) = case.particles(&scene)?;
     let mut solver = HeatSolver::new(p, L0, HeatSettings::new(scheme))?;
-    let t_end = (24.0 * L0).powi(2) / alpha; // 2 sqrt(alpha t) = 48 l0
+    let t_end = (24.0 * L0).powi(2) / case.diffusivity(); // 2 sqrt(alpha t) = 48 l0
     let steps = (t_end / (dt_fraction * solver.max_explicit_dt(&ctx)?)).ceil() as usize;
     run(&mut solver, &ctx, t_end, steps, &mut t)?;
     let (mut all, mut centre, mut side) = (0.0f64, 0.0f64, 0.0f64);
     let mut profile = Vec::new();
     let ymax = (ny - 1) as f64 * L0;
-    for (i, x) in scene.pos.iter().enumerate() {
+    for (i, x) in scene.positions.iter().enumerate() {
         if solver.particles().fixed[i] {
             continue;
         }
-        let exact = t0 + (ts - t0) * erfc((x.x + L0) / (2.0 * (alpha * t_end).sqrt()));
-        let e = (t[i] - exact).abs() / (ts - t0);
+        let exact = case.exact(x.x, t_end, L0);
+        let e = (t[i] - exact).abs() / (case.surface - case.initial);
         all = all.max(e);
         if (x.y - 0.5 * ymax).abs() < 1.01 * L0 {
             centre = centre.max(e);
@@ -164,26 +117,19 @@ fn semi_infinite(scheme: TimeScheme, dt_fraction: f64) -> Res<ThreeAndProfile> {
 /// last r_e before the insulated end, max error elsewhere) as fractions of the step, at
 /// Fourier number alpha t / L^2 = fo.
 fn insulated_end(fo: f64) -> Res<(f64, f64)> {
-    let (nf, nx, ny) = (3usize, 40usize, 24usize);
-    let scene = Scene::<2>::lattice([nf + nx, ny], SVector::from([-(nf as f64) * L0, 0.0]))?;
-    let ctx = scene.ctx()?;
-    let (t0, ts) = (300.0, 400.0);
-    let mut p = ThermalParticles::uniform(scene.pos.len(), K_AL, C_AL, 293.0)?;
-    let mut t = vec![t0; scene.pos.len()];
-    for (i, x) in scene.pos.iter().enumerate() {
-        if x.x < -0.5 * L0 {
-            p.fixed[i] = true;
-            t[i] = ts;
-        }
-    }
-    let alpha = K_AL / C_AL;
+    let nx = 40usize;
+    let case = strip(nx, 24);
+    let scene = case.lattice(L0)?;
+    let ctx = scene.context()?;
+    let (p, mut t) = case.particles(&scene)?;
+    let (t0, ts, alpha) = (case.initial, case.surface, case.diffusivity());
     // Surface at x_s = -l0, insulated wall at (nx - 1/2) l0.
     let len = (nx as f64 + 0.5) * L0;
     let mut solver = HeatSolver::new(p, L0, HeatSettings::new(TimeScheme::CrankNicolson))?;
     let t_end = fo * len * len / alpha;
     run(&mut solver, &ctx, t_end, 400, &mut t)?;
     let (mut near, mut far) = (0.0f64, 0.0f64);
-    for (i, x) in scene.pos.iter().enumerate() {
+    for (i, x) in scene.positions.iter().enumerate() {
         if solver.particles().fixed[i] {
             continue;
         }
@@ -210,94 +156,71 @@ fn insulated_end(fo: f64) -> Res<(f64, f64)> {
 fn gaussian<const D: usize>(s0_l0: f64, scheme: TimeScheme, steps: usize) -> Res<f64> {
     let m = (7.0 * s0_l0).ceil() as usize;
     let s0 = s0_l0 * L0;
-    let scene = Scene::<D>::lattice([2 * m + 1; D], SVector::repeat(-(m as f64) * L0))?;
-    let ctx = scene.ctx()?;
-    let (t0, amp) = (300.0, 100.0);
-    let alpha = K_AL / C_AL;
-    let exact = |x: &SVector<f64, D>, s2: f64| {
-        t0 + amp * (s0 * s0 / s2).powf(D as f64 / 2.0) * (-x.norm_squared() / (2.0 * s2)).exp()
+    let scene = HeatLattice::<D>::new([2 * m + 1; D], L0, SVector::repeat(-(m as f64) * L0))?;
+    let ctx = scene.context()?;
+    let pulse = GaussianPulse {
+        s0,
+        amplitude: 100.0,
+        background: 300.0,
     };
-    let mut t: Vec<f64> = scene.pos.iter().map(|x| exact(x, s0 * s0)).collect();
-    let p = ThermalParticles::uniform(scene.pos.len(), K_AL, C_AL, 293.0)?;
+    let alpha = K_AL / C_AL;
+    let mut t: Vec<f64> = scene
+        .positions
+        .iter()
+        .map(|x| pulse.exact(x, 0.0, alpha))
+        .collect();
+    let p = ThermalParticles::uniform(scene.len(), K_AL, C_AL, 293.0)?;
     let mut solver = HeatSolver::new(p, L0, HeatSettings::new(scheme))?;
     let t_end = s0 * s0 / (2.0 * alpha);
     run(&mut solver, &ctx, t_end, steps, &mut t)?;
-    let s2 = 2.0 * s0 * s0;
-    let (mut num, mut den) = (0.0, 0.0);
-    for (x, ti) in scene.pos.iter().zip(&t) {
-        let e = exact(x, s2);
-        num += (ti - e).powi(2);
-        den += (e - t0).powi(2);
-    }
-    Ok((num / den).sqrt())
+    Ok(pulse.relative_l2(&scene.positions, &t, t_end, alpha))
 }
 
 /// A1100 (x < 0, 600 K) against the paper's tool (x > 0, 300 K). Returns (T_c analytic,
 /// T_c numerical, max profile error / |T1 - T2|, profile along the centre row).
 fn two_material(scheme: TimeScheme, steps: usize) -> Res<ThreeAndProfile> {
-    let al = materials::presets::a1100();
-    let tool = materials::presets::paper_tool();
-    let (k1, c1) = (
-        al.thermal().conductivity(300.0),
-        al.thermal().volumetric_heat_capacity(300.0),
-    );
-    let (k2, c2) = (
-        tool.thermal().conductivity(300.0),
-        tool.thermal().volumetric_heat_capacity(300.0),
-    );
-    let (n1, n2, ny) = (100usize, 60usize, 16usize);
-    let scene = Scene::<2>::lattice([n1 + n2, ny], SVector::from([-(n1 as f64 - 0.5) * L0, 0.0]))?;
-    let ctx = scene.ctx()?;
-    let (t1, t2) = (600.0, 300.0);
-    let mut p = ThermalParticles::uniform(scene.pos.len(), k1, c1, 293.0)?;
-    let mut t = vec![t1; scene.pos.len()];
-    for (i, x) in scene.pos.iter().enumerate() {
-        if x.x > 0.0 {
-            p.set_material(i, k2, c2)?;
-            t[i] = t2;
-        }
-    }
-    let (a1, a2) = (k1 / c1, k2 / c2);
-    let (e1, e2) = ((k1 * c1).sqrt(), (k2 * c2).sqrt());
-    let tc = (e1 * t1 + e2 * t2) / (e1 + e2);
-    let t_end = (6.0 * L0).powi(2) / a2; // 2 sqrt(a2 t) = 12 l0, 2 sqrt(a1 t) = 27 l0
+    let body = |m: &dyn ThermalProperties, columns: usize, temperature: f64| ContactBody {
+        columns,
+        temperature,
+        k: m.conductivity(300.0),
+        rho_cp: m.volumetric_heat_capacity(300.0),
+    };
+    let case = TwoBodyContact {
+        left: body(materials::presets::a1100().thermal(), 100, 600.0),
+        right: body(materials::presets::paper_tool().thermal(), 60, 300.0),
+        width: 16,
+    };
+    let scene = case.lattice(L0)?;
+    let ctx = scene.context()?;
+    let (p, mut t) = case.particles(&scene)?;
+    // 2 sqrt(a2 t) = 12 l0, 2 sqrt(a1 t) = 27 l0.
+    let t_end = (6.0 * L0).powi(2) / case.right.diffusivity();
     let mut solver = HeatSolver::new(p, L0, HeatSettings::new(scheme))?;
     run(&mut solver, &ctx, t_end, steps, &mut t)?;
-    let (mut worst, mut tl, mut tr, mut nl, mut nr) = (0.0f64, 0.0, 0.0, 0.0, 0.0);
+    let step = case.left.temperature - case.right.temperature;
+    let mut worst = 0.0f64;
     let mut profile = Vec::new();
-    for (x, ti) in scene.pos.iter().zip(&t) {
-        let exact = if x.x < 0.0 {
-            tc + (t1 - tc) * erf(-x.x / (2.0 * (a1 * t_end).sqrt()))
-        } else {
-            tc + (t2 - tc) * erf(x.x / (2.0 * (a2 * t_end).sqrt()))
-        };
-        worst = worst.max((ti - exact).abs() / (t1 - t2));
-        if (x.x + 0.5 * L0).abs() < 1e-9 {
-            tl += ti;
-            nl += 1.0;
-        }
-        if (x.x - 0.5 * L0).abs() < 1e-9 {
-            tr += ti;
-            nr += 1.0;
-        }
+    for (x, ti) in scene.positions.iter().zip(&t) {
+        let exact = case.exact(x.x, t_end);
+        worst = worst.max((ti - exact).abs() / step);
         if (x.y - 8.0 * L0).abs() < 1e-9 && x.x.abs() < 50.0 * L0 {
             profile.push((x.x / L0, *ti, exact));
         }
     }
-    let tc_num = (k1 * tl / nl + k2 * tr / nr) / (k1 + k2);
-    Ok((tc, tc_num, worst, profile))
+    let tc_num = case.numerical_contact_temperature(&scene, &t);
+    Ok((case.contact_temperature(), tc_num, worst, profile))
 }
 
 /// Lumped Newton cooling of a square (2-D) or cube (3-D) of side n l0, faces exposed counted
 /// per particle. Returns (max relative error of the excess, curve (t/tau, numerical, exact)).
 fn newton<const D: usize>(nside: usize, scheme: TimeScheme) -> Res<(f64, Profile)> {
-    let scene = Scene::<D>::lattice([nside; D], SVector::zeros())?;
-    let ctx = scene.ctx()?;
-    let n = scene.pos.len();
+    let scene = HeatLattice::<D>::new([nside; D], L0, SVector::zeros())?;
+    let ctx = scene.context()?;
+    let n = scene.positions.len();
     let (k, c, h, t_inf, t0) = (1.0e5, C_AL, 5000.0, 293.0, 600.0);
     let mut p = ThermalParticles::uniform(n, k, c, t_inf)?;
     let last = (nside - 1) as f64 * L0;
-    for (i, x) in scene.pos.iter().enumerate() {
+    for (i, x) in scene.positions.iter().enumerate() {
         let faces = (0..D)
             .map(|a| (x[a] < 0.5 * L0) as usize + (x[a] > last - 0.5 * L0) as usize)
             .sum::<usize>();
@@ -325,11 +248,11 @@ fn newton<const D: usize>(nside: usize, scheme: TimeScheme) -> Res<(f64, Profile
 
 /// Adiabatic two-material box, random field, 1000 steps: relative energy drift.
 fn adiabatic_box(scheme: TimeScheme) -> Res<f64> {
-    let scene = Scene::<2>::lattice([40, 30], SVector::zeros())?;
-    let ctx = scene.ctx()?;
-    let n = scene.pos.len();
+    let scene = HeatLattice::<2>::new([40, 30], L0, SVector::zeros())?;
+    let ctx = scene.context()?;
+    let n = scene.positions.len();
     let mut p = ThermalParticles::uniform(n, K_AL, C_AL, 293.0)?;
-    for (i, x) in scene.pos.iter().enumerate() {
+    for (i, x) in scene.positions.iter().enumerate() {
         if x.x > 19.5 * L0 {
             p.set_material(i, 24.0, 2710.0 * 460.0)?;
         }
@@ -363,9 +286,9 @@ fn adiabatic_box(scheme: TimeScheme) -> Res<f64> {
 /// Forward Euler on a random field at step number nu (limit enforcement off): growth of the
 /// max deviation from the mean over 200 steps, and whether the field left the initial range.
 fn explicit_at(nu: f64) -> Res<(String, bool)> {
-    let scene = Scene::<2>::lattice([30, 30], SVector::zeros())?;
-    let ctx = scene.ctx()?;
-    let n = scene.pos.len();
+    let scene = HeatLattice::<2>::new([30, 30], L0, SVector::zeros())?;
+    let ctx = scene.context()?;
+    let n = scene.positions.len();
     let p = ThermalParticles::uniform(n, K_AL, C_AL, 293.0)?;
     let mut seed = 3u64;
     let mut t: Vec<f64> = (0..n)

@@ -1,58 +1,13 @@
-//! The MPS-Basic 2-D dam break shared by `bench_dam_break`, `dam_break_martin_moyce` and
-//! `accuracy_vs_speed`: MPS-Basic's step ([`mps_basic_step`]) and a
-//! 0.25 m x 0.5 m water column in a 1.0 m x 0.6 m tank, MPS-Basic's settings (see
-//! `bench_dam_break`), run to a given time with a given PPE solver.
+//! The MPS-Basic 2-D dam break shared by `bench_dam_break` and `accuracy_vs_speed`: a
+//! 0.25 m x 0.5 m water column in a 1.0 m x 0.6 m tank with MPS-Basic's settings
+//! (`mps_solvers::water_column`), run to a given time with a given PPE solver.
 
 // Shared by several examples, each of which uses a part.
 #![allow(dead_code)]
 
-use mps_fsw::mps_kernels::{InverseDistance, MinimumValue, StandardGradient};
 use mps_fsw::mps_solvers::linear::LinearSolver;
+use mps_fsw::mps_solvers::water_column::{mps_basic_config, mps_basic_dt, mps_basic_step};
 use mps_fsw::mps_solvers::*;
-use nalgebra::Vector2;
-
-/// MPS-Basic's semi-implicit step for water: weight `r_e/r - 1`, explicit viscosity 1e-6 m^2/s,
-/// number-density source (relaxation 0.2), compressibility 0.45e-9 1/Pa, collisions,
-/// minimum-value gradient, fixed walls, `dt` of [`mps_basic_dt`], the PPE solved by `solver`.
-pub type MpsBasicStep<L> = SemiImplicitStep<
-    2,
-    InverseDistance,
-    ExplicitViscosity,
-    NumberDensitySource,
-    MinimumValue<StandardGradient>,
-    L,
-    StaticWalls,
->;
-
-/// MPS-Basic's time step for spacing `l0` (m): `1e-3 s * l0 / 0.025 m`.
-pub fn mps_basic_dt(l0: f64) -> f64 {
-    1e-3 * l0 / 0.025
-}
-
-/// The step of [`MpsBasicStep`] for `n` particles at spacing `l0` (m).
-pub fn mps_basic_step<L: LinearSolver>(
-    l0: f64,
-    n: usize,
-    solver: L,
-) -> Result<MpsBasicStep<L>, StepError> {
-    let mut cfg = StepConfig::new(
-        l0,
-        1000.0,
-        Vector2::new(0.0, -9.81),
-        TimeStepControl::Fixed(mps_basic_dt(l0)),
-    );
-    cfg.pressure.compressibility = 0.45e-9;
-    cfg.regularisation = ParticleRegularisation::Collision(Collision::default());
-    SemiImplicitStep::new(
-        cfg,
-        InverseDistance,
-        ExplicitViscosity::uniform(n, 1000.0 * 1e-6),
-        NumberDensitySource { relaxation: 0.2 },
-        MinimumValue(StandardGradient),
-        solver,
-        StaticWalls,
-    )
-}
 
 /// Means per step over the run and the front at its end.
 pub struct Row {
@@ -80,7 +35,7 @@ pub fn run<L: LinearSolver>(
         2,
     )?;
     let dt = mps_basic_dt(l0);
-    let mut step = mps_basic_step(l0, p.len(), solver)?;
+    let mut step = mps_basic_step(mps_basic_config(l0, dt), p.len(), solver)?;
     let (mut iters, mut unknowns, mut solve) = (0usize, 0usize, 0.0);
     let start = std::time::Instant::now();
     while step.time() < t_end - 0.5 * dt {

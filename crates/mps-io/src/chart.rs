@@ -218,9 +218,11 @@ where
     X: Ranged<ValueType = f64>,
     Y: Ranged<ValueType = f64>,
 {
+    let mut pixels: Vec<Vec<(i32, i32)>> = Vec::with_capacity(panel.series.len());
     for (k, s) in panel.series.iter().enumerate() {
         let color = COLORS[k % COLORS.len()];
         let pts: Vec<(f64, f64)> = s.points.iter().copied().filter(|p| keep(p)).collect();
+        pixels.push(pts.iter().map(|p| chart.backend_coord(p)).collect());
         chart
             .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
             .map_err(draw_err(path))?
@@ -234,15 +236,73 @@ where
                 .map_err(draw_err(path))?;
         }
     }
+    let corner = legend_corner(chart.plotting_area().get_pixel_range(), panel, &pixels);
     chart
         .configure_series_labels()
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
-        .position(SeriesLabelPosition::LowerRight)
+        .position(corner)
         .label_font(("sans-serif", 13))
         .draw()
         .map_err(draw_err(path))?;
     Ok(())
+}
+
+/// The corner of the plotting area (pixel ranges `area`) whose legend box would cover the least
+/// of the drawn lines (`pixels`: each series' points in pixels, the segments between them
+/// sampled every 3 px); on a tie the first of lower right, upper right, upper left, lower left.
+/// The box is estimated from the labels: 7 px per character plus 40 px wide, 20 px per series
+/// plus 10 px high, 10 px from the frame.
+fn legend_corner(
+    area: (std::ops::Range<i32>, std::ops::Range<i32>),
+    panel: &Panel,
+    pixels: &[Vec<(i32, i32)>],
+) -> SeriesLabelPosition {
+    let (xr, yr) = area;
+    let chars = panel
+        .series
+        .iter()
+        .map(|s| s.label.chars().count())
+        .max()
+        .unwrap_or(0);
+    let (w, h) = (7 * chars as i32 + 40, 20 * panel.series.len() as i32 + 10);
+    let (left, right) = (xr.start + 10, xr.end - 10 - w);
+    let (top, bottom) = (yr.start + 10, yr.end - 10 - h);
+    let corners = [
+        (SeriesLabelPosition::LowerRight, right, bottom),
+        (SeriesLabelPosition::UpperRight, right, top),
+        (SeriesLabelPosition::UpperLeft, left, top),
+        (SeriesLabelPosition::LowerLeft, left, bottom),
+    ];
+    let covered = |x0: i32, y0: i32| {
+        let inside = |(x, y): (f64, f64)| {
+            x >= x0 as f64 && x <= (x0 + w) as f64 && y >= y0 as f64 && y <= (y0 + h) as f64
+        };
+        let mut count = 0usize;
+        for line in pixels {
+            for (k, &(x, y)) in line.iter().enumerate() {
+                let (x, y) = (x as f64, y as f64);
+                count += inside((x, y)) as usize;
+                if let Some(&(xn, yn)) = line.get(k + 1) {
+                    let (dx, dy) = (xn as f64 - x, yn as f64 - y);
+                    let samples = (dx.hypot(dy) / 3.0).min(1000.0) as usize;
+                    for j in 1..samples {
+                        let f = j as f64 / samples as f64;
+                        count += inside((x + f * dx, y + f * dy)) as usize;
+                    }
+                }
+            }
+        }
+        count
+    };
+    let mut best = (usize::MAX, SeriesLabelPosition::LowerRight);
+    for (position, x0, y0) in corners {
+        let c = covered(x0, y0);
+        if c < best.0 {
+            best = (c, position);
+        }
+    }
+    best.1
 }
 
 #[cfg(test)]
@@ -257,6 +317,36 @@ mod tests {
         assert_eq!(tick_decimals(0.9), 2);
         assert_eq!(tick_decimals(1e-9), 6);
         assert_eq!(tick_decimals(f64::NAN), 2);
+    }
+
+    #[test]
+    fn the_legend_goes_to_the_corner_the_lines_leave_free() {
+        let panel = |label: &str| Panel {
+            title: "t".into(),
+            series: vec![Series {
+                label: label.into(),
+                points: Vec::new(),
+            }],
+        };
+        let area = (0..400, 0..300);
+        // A decay from the upper left to the lower right (pixel y grows downwards).
+        let decay: Vec<(i32, i32)> = (0..=40).map(|k| (10 * k, 7 * k)).collect();
+        assert!(matches!(
+            legend_corner(area.clone(), &panel("exp(-t / tau)"), &[decay]),
+            SeriesLabelPosition::UpperRight
+        ));
+        // A rise from the lower left to the upper right leaves the lower right free.
+        let rise: Vec<(i32, i32)> = (0..=40).map(|k| (10 * k, 300 - 7 * k)).collect();
+        assert!(matches!(
+            legend_corner(area.clone(), &panel("rise"), &[rise]),
+            SeriesLabelPosition::LowerRight
+        ));
+        // Only the segment between two far points crosses the lower right: it still counts.
+        let diagonal = vec![vec![(0, 0), (400, 300)]];
+        assert!(!matches!(
+            legend_corner(area, &panel("d"), &diagonal),
+            SeriesLabelPosition::LowerRight
+        ));
     }
 
     #[test]

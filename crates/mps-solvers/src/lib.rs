@@ -20,12 +20,19 @@
 //!   none, collisions, Fickian particle shifting with free-surface treatment and Taylor
 //!   correction of the carried fields ([`CarriedFields`]);
 //! - [`taylor_green`]: the periodic 2-D Taylor–Green vortex, the check of the shifting;
+//! - [`water_column`]: the hydrostatic column and the Martin & Moyce (1952) dam break with the
+//!   MPS-Basic settings, the checks of the composed step;
 //! - [`viscous`]: the viscous + body-force prediction behind [`ViscousTerm`]: none, explicit
 //!   (refused beyond its stability limit), implicit (backward Euler, per-particle dynamic
 //!   viscosity `eta_i` with harmonic-mean coupling, PCG or direct);
 //! - [`timestep`]: CFL and explicit-diffusion limits, adaptive time-step choice;
 //! - [`heat`]: heat conduction (explicit, implicit, Crank-Nicolson) with harmonic-mean
-//!   conductivity, sources, convection and fixed temperatures.
+//!   conductivity, sources, convection and fixed temperatures; [`heat::analytic`] its cases
+//!   with analytic solutions.
+//!
+//! The validation scenes ([`taylor_green`], [`water_column`], [`viscous::morris`] on
+//! [`viscous::channel`], [`heat::analytic`]) are library code so that the reduced-resolution
+//! tests and the full-resolution examples run one set-up.
 //!
 //! Feature `serde` (off by default): `Serialize` and `Deserialize` on the parameter types a
 //! scene or configuration file sets ([`SolverKind`], [`ViscousForm`], [`heat::TimeScheme`],
@@ -49,6 +56,7 @@ pub mod surface;
 pub mod taylor_green;
 pub mod timestep;
 pub mod viscous;
+pub mod water_column;
 
 pub use error::StepError;
 pub use linear::SolverKind;

@@ -120,15 +120,15 @@
 //! assert!(stats.energy.imbalance().abs() < 1e-8 * stats.energy.change.abs());
 //! ```
 
+pub mod analytic;
 mod error;
 mod implicit;
+mod particles;
 mod rows;
+mod settings;
 
 use implicit::MatrixKey;
 use rows::RowRate;
-mod particles;
-
-mod settings;
 
 pub use error::HeatError;
 pub use particles::ThermalParticles;

@@ -40,9 +40,11 @@
 //! ```
 //!
 //! [`channel`] holds the plane-channel validation scene (start-up Couette and Poiseuille flow of
-//! Morris, Fox & Zhu 1997) and its series solutions.
+//! Morris, Fox & Zhu 1997) and its series solutions; [`morris`] the two start-up flows on it with
+//! their parameters, tables and march.
 
 pub mod channel;
+pub mod morris;
 /// The methods that the viscous terms with a per-particle dynamic viscosity field `eta` (Pa s)
 /// and optional periodic `images` share: `uniform`, `set_viscosity` and `with_images`.
 macro_rules! viscosity_field_methods {

@@ -1,6 +1,6 @@
 //! Energy conservation, convective loss and the explicit stability limit of the heat solve.
 
-use crate::heat_support::Scene;
+use mps_solvers::heat::analytic::HeatLattice;
 use mps_solvers::heat::{HeatError, HeatSettings, HeatSolver, ThermalParticles, TimeScheme};
 use mps_solvers::linear::SolverSettings;
 use nalgebra::{Vector2, Vector3};
@@ -18,11 +18,11 @@ fn lcg(seed: &mut u64) -> f64 {
 /// Two-material adiabatic box (A1100 left half, paper tool right half) with a random initial
 /// field, no source, no convection, nothing fixed.
 fn adiabatic_box(scheme: TimeScheme, rtol: f64) -> (f64, usize) {
-    let scene = Scene::<2>::lattice([16, 12], L0, Vector2::zeros());
-    let ctx = scene.ctx();
-    let n = scene.pos.len();
+    let scene = HeatLattice::<2>::new([16, 12], L0, Vector2::zeros()).expect("lattice");
+    let ctx = scene.context().expect("ctx");
+    let n = scene.positions.len();
     let mut p = ThermalParticles::uniform(n, 234.0, 2710.0 * 900.0, 293.0).expect("particles");
-    for (i, x) in scene.pos.iter().enumerate() {
+    for (i, x) in scene.positions.iter().enumerate() {
         if x.x > 7.5 * L0 {
             p.set_material(i, 24.0, 2710.0 * 460.0).expect("material");
         }
@@ -73,13 +73,13 @@ fn adiabatic_box_conserves_energy_implicit() {
 /// `V = n^2 l0^2` per unit depth.
 fn newton_cooling(scheme: TimeScheme) -> f64 {
     let nside = 10usize;
-    let scene = Scene::<2>::lattice([nside, nside], L0, Vector2::zeros());
-    let ctx = scene.ctx();
-    let n = scene.pos.len();
+    let scene = HeatLattice::<2>::new([nside, nside], L0, Vector2::zeros()).expect("lattice");
+    let ctx = scene.context().expect("ctx");
+    let n = scene.positions.len();
     let (k, c, h, t_inf, t0) = (1.0e5, 2710.0 * 900.0, 5000.0, 293.0, 600.0);
     let mut p = ThermalParticles::uniform(n, k, c, t_inf).expect("particles");
     let last = (nside - 1) as f64 * L0;
-    for (i, x) in scene.pos.iter().enumerate() {
+    for (i, x) in scene.positions.iter().enumerate() {
         let faces = [
             x.x < 0.5 * L0,
             x.x > last - 0.5 * L0,
@@ -124,9 +124,9 @@ fn newton_cooling_matches_lumped_exponential() {
     assert!(newton_cooling(TimeScheme::CrankNicolson) <= 0.02);
 }
 
-fn random_block() -> (Scene<3>, Vec<f64>, HeatSolver) {
-    let scene = Scene::<3>::lattice([8, 8, 8], L0, Vector3::zeros());
-    let n = scene.pos.len();
+fn random_block() -> (HeatLattice<3>, Vec<f64>, HeatSolver) {
+    let scene = HeatLattice::<3>::new([8, 8, 8], L0, Vector3::zeros()).expect("lattice");
+    let n = scene.positions.len();
     let mut seed = 11;
     let t: Vec<f64> = (0..n).map(|_| 300.0 + 10.0 * lcg(&mut seed)).collect();
     let p = ThermalParticles::uniform(n, 234.0, 2710.0 * 900.0, 293.0).expect("particles");
@@ -138,7 +138,7 @@ fn random_block() -> (Scene<3>, Vec<f64>, HeatSolver) {
 #[test]
 fn explicit_step_beyond_limit_is_refused() {
     let (scene, mut t, mut solver) = random_block();
-    let ctx = scene.ctx();
+    let ctx = scene.context().expect("ctx");
     let dt_max = solver.max_explicit_dt(&ctx).expect("dt");
     let before = t.clone();
     match solver.step(&ctx, 1.01 * dt_max, &mut t) {
@@ -168,7 +168,7 @@ fn explicit_step_beyond_limit_is_refused() {
 #[test]
 fn forced_explicit_step_beyond_limit_blows_up() {
     let (scene, mut t, mut solver) = random_block();
-    let ctx = scene.ctx();
+    let ctx = scene.context().expect("ctx");
     let dt_max = solver.max_explicit_dt(&ctx).expect("dt");
     solver.settings_mut().enforce_stability = false;
     let mut blew_up = false;
@@ -193,7 +193,7 @@ fn forced_explicit_step_beyond_limit_blows_up() {
 #[test]
 fn invalid_inputs_are_typed_errors() {
     let (scene, mut t, mut solver) = random_block();
-    let ctx = scene.ctx();
+    let ctx = scene.context().expect("ctx");
     assert!(matches!(
         solver.step(&ctx, -1.0, &mut t),
         Err(HeatError::InvalidParameter { name: "dt", .. })
@@ -239,7 +239,7 @@ fn results_do_not_depend_on_thread_count() {
             solver.settings_mut().scheme = scheme;
             solver.particles_mut().convection[0] = 50.0;
             solver.particles_mut().fixed[1] = true;
-            let ctx = scene.ctx();
+            let ctx = scene.context().expect("ctx");
             let dt = 0.5 * solver.max_explicit_dt(&ctx).expect("dt");
             let mut energy = Vec::new();
             for _ in 0..20 {
@@ -267,9 +267,9 @@ fn results_do_not_depend_on_thread_count() {
 /// agree with a solver that assembles every step to the solve's tolerance.
 #[test]
 fn a_static_implicit_problem_reuses_its_matrix() {
-    let scene = Scene::<2>::lattice([16, 12], L0, Vector2::zeros());
-    let ctx = scene.ctx();
-    let n = scene.pos.len();
+    let scene = HeatLattice::<2>::new([16, 12], L0, Vector2::zeros()).expect("lattice");
+    let ctx = scene.context().expect("ctx");
+    let n = scene.positions.len();
     let p = ThermalParticles::uniform(n, 234.0, 2710.0 * 900.0, 293.0).expect("particles");
     let mut seed = 11;
     let t0: Vec<f64> = (0..n).map(|_| 300.0 + 200.0 * lcg(&mut seed)).collect();

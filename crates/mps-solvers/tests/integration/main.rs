@@ -3,7 +3,6 @@
 //! `cargo test -p mps-solvers --release --test integration viscous`.
 
 mod common;
-mod heat_support;
 
 mod closed_domain;
 mod heat_analytic;

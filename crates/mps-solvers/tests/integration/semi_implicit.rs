@@ -5,41 +5,15 @@
 use crate::common::plain_step;
 use mps_kernels::{InverseDistance, MinimumValue, StandardGradient};
 use mps_solvers::linear::{Pcg, SolverSettings};
+use mps_solvers::water_column::*;
 use mps_solvers::*;
 use nalgebra::{SVector, Vector2};
 
-pub(crate) const G: f64 = 9.81;
-pub(crate) const RHO: f64 = 1000.0;
+pub(crate) use mps_solvers::water_column::{GRAVITY as G, WATER_DENSITY as RHO};
 
+/// The MPS-Basic settings ([`mps_basic_config`]) in 2-D at spacing `l0` (m) and step `dt` (s).
 pub(crate) fn config(l0: f64, dt: f64) -> StepConfig<2> {
-    let mut c = StepConfig::new(l0, RHO, Vector2::new(0.0, -G), TimeStepControl::Fixed(dt));
-    c.pressure.compressibility = 0.45e-9;
-    c.regularisation = ParticleRegularisation::Collision(Collision::default());
-    c
-}
-
-/// Mean pressure of the bottom fluid layer and the height of the top fluid layer above it (m).
-fn bottom_pressure(p: &Particles<2>, l0: f64) -> (f64, f64) {
-    let fluid: Vec<usize> = (0..p.len())
-        .filter(|&i| p.kind[i] == ParticleKind::Fluid)
-        .collect();
-    let ymin = fluid
-        .iter()
-        .map(|&i| p.position[i].y)
-        .fold(f64::MAX, f64::min);
-    let ymax = fluid
-        .iter()
-        .map(|&i| p.position[i].y)
-        .fold(f64::MIN, f64::max);
-    let bottom: Vec<f64> = fluid
-        .iter()
-        .filter(|&&i| p.position[i].y < ymin + 0.5 * l0)
-        .map(|&i| p.pressure[i])
-        .collect();
-    (
-        bottom.iter().sum::<f64>() / bottom.len() as f64,
-        ymax - ymin,
-    )
+    mps_basic_config(l0, dt)
 }
 
 fn inside_tank(x: &SVector<f64, 2>, l0: f64, width_nodes: usize) -> bool {
@@ -52,29 +26,13 @@ fn hydrostatic_column_2d() {
     let (w, h) = (12, 24);
     let mut p = Particles::<2>::tank(l0, [w, h + 4], [w, h], 2, 2).unwrap();
     let dt = 1e-3;
-    let mut step = SemiImplicitStep::new(
+    let mut step = mps_basic_step(
         config(l0, dt),
-        InverseDistance,
-        ExplicitViscosity::uniform(p.len(), RHO * 1e-6),
-        NumberDensitySource { relaxation: 0.2 },
-        MinimumValue(StandardGradient),
+        p.len(),
         Pcg::ic0(SolverSettings::with_relative_tolerance(1e-6)),
-        StaticWalls,
     )
     .unwrap();
-    let steps = 3000;
-    let (mut acc, mut acc_h, mut count) = (0.0, 0.0, 0);
-    for k in 0..steps {
-        step.step(&mut p).unwrap();
-        if k >= steps * 2 / 3 {
-            let (pb, hh) = bottom_pressure(&p, l0);
-            acc += pb;
-            acc_h += hh;
-            count += 1;
-        }
-    }
-    let pb = acc / count as f64;
-    let hh = acc_h / count as f64;
+    let (pb, hh) = settled_bottom_pressure(&mut step, &mut p, l0, 3000).unwrap();
     let h0 = (h as f64 - 0.5) * l0;
     eprintln!(
         "bottom pressure {pb:.2} Pa; rho g h(top layer) = {:.2} ({:+.2} %), rho g h0 = {:.2} ({:+.2} %)",
@@ -94,20 +52,6 @@ fn hydrostatic_column_2d() {
     }
 }
 
-/// Martin & Moyce (1952) Table 2 (n^2 = 2) up to T = 2.51, `(T, Z)`.
-const MARTIN_MOYCE: [(f64, f64); 10] = [
-    (0.41, 1.11),
-    (0.84, 1.22),
-    (1.19, 1.44),
-    (1.43, 1.67),
-    (1.63, 1.89),
-    (1.83, 2.11),
-    (1.98, 2.33),
-    (2.20, 2.56),
-    (2.32, 2.78),
-    (2.51, 3.00),
-];
-
 #[test]
 fn dam_break_front_2d_coarse() {
     // a = 0.25 m column of 20 x 40 particles, tank 4.4 a wide.
@@ -115,42 +59,25 @@ fn dam_break_front_2d_coarse() {
     let a = 0.25;
     let l0 = a / n_a as f64;
     let mut p = Particles::<2>::tank(l0, [88, 60], [n_a, 2 * n_a], 2, 2).unwrap();
-    let mut step = SemiImplicitStep::new(
-        config(l0, 5e-4),
-        InverseDistance,
-        ExplicitViscosity::uniform(p.len(), RHO * 1e-6),
-        NumberDensitySource { relaxation: 0.2 },
-        MinimumValue(StandardGradient),
+    let mut step = mps_basic_step(
+        config(l0, mps_basic_dt(l0)),
+        p.len(),
         Pcg::ic0(SolverSettings::with_relative_tolerance(1e-3)),
-        StaticWalls,
     )
     .unwrap();
     let t_scale = (2.0 * G / a).sqrt();
-    let front = |p: &Particles<2>| {
-        (0..p.len())
-            .filter(|&i| p.kind[i] == ParticleKind::Fluid)
-            .map(|i| p.position[i].x)
-            .fold(f64::MIN, f64::max)
-            / a
-            + l0 / a
-    };
-    let mut hist = vec![(0.0, front(&p))];
+    let mut history = FrontHistory::new();
+    history.push(0.0, surge_front(&p, l0, a));
     while step.time() * t_scale < 2.6 {
         let r = step.step(&mut p).unwrap();
-        hist.push((r.time * t_scale, front(&p)));
+        history.push(r.time * t_scale, surge_front(&p, l0, a));
     }
-    // Gate-removal delay of the experiment (as in Lethe's dam-break comparison): 0.175 in T.
-    let z_at = |t: f64| {
-        let k = hist.partition_point(|h| h.0 < t).clamp(1, hist.len() - 1);
-        let ((t0, z0), (t1, z1)) = (hist[k - 1], hist[k]);
-        z0 + (z1 - z0) * (t - t0) / (t1 - t0)
-    };
-    let mut worst: f64 = 0.0;
-    for (t, z) in MARTIN_MOYCE {
-        let e = z_at(t - 0.175) - z;
+    // Against Martin & Moyce (1952) to T = 2.51, with the gate-removal delay of the experiment.
+    for &(t, z) in &MARTIN_MOYCE[1..11] {
+        let e = history.at(t - GATE_DELAY) - z;
         eprintln!("T = {t:.2}: Z = {z:.2}, MPS {:.3} ({e:+.3})", z + e);
-        worst = worst.max(e.abs());
     }
+    let worst = history.worst_error(GATE_DELAY, 2.51);
     assert!(worst <= 0.15, "front error {worst}");
 }
 

@@ -6,51 +6,14 @@
 use mps_solvers::error::StepError;
 use mps_solvers::linear::SolverKind;
 use mps_solvers::viscous::channel::*;
+use mps_solvers::viscous::morris::{startup_dt, variable_viscosity_poiseuille_run, STEADY_TIME};
 use mps_solvers::viscous::*;
 use nalgebra::Vector2;
 
-pub(crate) const H: f64 = 1e-3;
-pub(crate) const NU: f64 = 1e-6;
-pub(crate) const RHO: f64 = 1000.0;
-pub(crate) const F: f64 = 2e-4;
-pub(crate) const V0: f64 = 2.5e-5;
+pub(crate) use mps_solvers::viscous::morris::{
+    MorrisFlow as Flow, BODY_ACCELERATION as F, HEIGHT as H, NU, PLATE_SPEED as V0, RHO,
+};
 pub(crate) const ROWS: usize = 20;
-
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) enum Flow {
-    Poiseuille,
-    Couette,
-}
-
-impl Flow {
-    pub(crate) fn table(self) -> Vec<ProfileSample> {
-        let text = match self {
-            Flow::Poiseuille => include_str!("data/morris1997_poiseuille_startup_series.csv"),
-            Flow::Couette => include_str!("data/morris1997_couette_startup_series.csv"),
-        };
-        parse_profile_table(text).expect("table parses")
-    }
-    pub(crate) fn gx(self) -> f64 {
-        if self == Flow::Poiseuille {
-            F
-        } else {
-            0.0
-        }
-    }
-    pub(crate) fn top(self) -> f64 {
-        if self == Flow::Couette {
-            V0
-        } else {
-            0.0
-        }
-    }
-    pub(crate) fn exact(self, y: f64, t: f64) -> f64 {
-        match self {
-            Flow::Poiseuille => poiseuille_startup(y, t, H, NU, F),
-            Flow::Couette => couette_startup(y, t, H, NU, V0),
-        }
-    }
-}
 
 pub(crate) fn channel() -> PeriodicChannel {
     PeriodicChannel::new(H, ROWS, 4, 2.1).expect("channel")
@@ -58,7 +21,7 @@ pub(crate) fn channel() -> PeriodicChannel {
 
 #[test]
 fn series_solutions_match_the_tables() {
-    for flow in [Flow::Poiseuille, Flow::Couette] {
+    for flow in Flow::BOTH {
         for s in flow.table() {
             let u = flow.exact(s.y, s.t);
             assert!(
@@ -72,41 +35,17 @@ fn series_solutions_match_the_tables() {
     }
 }
 
-/// Marches `model` through the tabulated times (steady: t = 2 H^2/nu) and returns the errors.
-fn startup_errors<V: ViscousTerm<2>>(
-    ch: &PeriodicChannel,
-    model: &mut V,
-    flow: Flow,
-    dt: f64,
-) -> Vec<(f64, f64)> {
-    let table = flow.table();
-    let mut u = ch.initial_velocity(0.0, flow.top());
-    let mut t_now = 0.0;
-    let mut out = Vec::new();
-    for t in table_times(&table) {
-        let target = if t.is_infinite() { 2.0 * H * H / NU } else { t };
-        let steps = ((target - t_now) / dt).round() as usize;
-        ch.advance(model, RHO, flow.gx(), dt, steps, &mut u)
-            .expect("advance");
-        t_now += steps as f64 * dt;
-        out.push((t, ch.table_error(&u, flow.top(), &table, t)));
-    }
-    out
-}
-
 #[test]
 fn morris_startup_explicit_and_implicit_within_two_percent() {
     let ch = channel();
     let n = ch.len();
     // Explicit: largest dt that divides the first tabulated time and keeps dt * rate <= 0.9.
-    let rate = mps_solvers::timestep::lattice_viscous_rate(2, NU, ch.constants.lambda);
-    let m = (0.0225 * rate / 0.9).ceil();
-    let dt = 0.0225 / m;
-    for flow in [Flow::Poiseuille, Flow::Couette] {
+    let dt = startup_dt(&ch);
+    for flow in Flow::BOTH {
         let mut ex = ExplicitViscosity::uniform(n, RHO * NU).with_images(ch.images.clone());
-        let e = startup_errors(&ch, &mut ex, flow, dt);
+        let e = flow.startup(&ch, &mut ex, dt).expect("explicit").errors;
         let mut im = ImplicitViscosity::uniform(n, RHO * NU).with_images(ch.images.clone());
-        let i = startup_errors(&ch, &mut im, flow, dt);
+        let i = flow.startup(&ch, &mut im, dt).expect("implicit").errors;
         for ((t, ee), (_, ei)) in e.iter().zip(&i) {
             eprintln!("{flow:?} l0=H/{ROWS} dt={dt:.3e} t={t}: rel L2 explicit {ee:.3e}, implicit {ei:.3e}");
             assert!(*ee <= 0.02, "{flow:?} explicit t={t}: {ee}");
@@ -123,7 +62,7 @@ fn steady(flow: Flow) -> impl Fn(f64) -> f64 {
 fn implicit_reaches_steady_state_at_any_diffusion_number_explicit_is_refused_or_blows_up() {
     let ch = channel();
     let n = ch.len();
-    for flow in [Flow::Poiseuille, Flow::Couette] {
+    for flow in Flow::BOTH {
         for number in [1.0, 1e2, 1e4, 1e6] {
             let dt = number * ch.l0 * ch.l0 / NU;
             // Implicit: march to 2 H^2/nu (at least 5 steps).
@@ -135,22 +74,18 @@ fn implicit_reaches_steady_state_at_any_diffusion_number_explicit_is_refused_or_
                 let mut im = ImplicitViscosity::uniform(n, RHO * NU)
                     .with_images(ch.images.clone())
                     .with_solver(solver);
-                let steps = ((2.0 * H * H / NU / dt).ceil() as usize).max(5);
-                let mut u = ch.initial_velocity(0.0, flow.top());
-                let run = ch
-                    .advance(&mut im, RHO, flow.gx(), dt, steps, &mut u)
-                    .expect("implicit");
-                let err = ch.relative_l2(&u, steady(flow));
+                let run = flow.steady(&ch, &mut im, dt).expect("implicit");
+                let err = run.error;
                 eprintln!(
-                    "{flow:?} nu dt/l0^2 = {number:e}: implicit {solver:?} {steps} steps, {} iterations (max {} per solve), rel L2 vs steady {err:.3e}",
-                    run.iterations, run.max_iterations
+                    "{flow:?} nu dt/l0^2 = {number:e}: implicit {solver:?} {} steps, {} iterations (max {} per solve), rel L2 vs steady {err:.3e}",
+                    run.summary.steps, run.summary.iterations, run.summary.max_iterations
                 );
                 assert!(err <= 0.01, "{flow:?} {number} {solver:?}: {err}");
             }
             // Explicit: refused with the typed error.
             let mut ex = ExplicitViscosity::uniform(n, RHO * NU).with_images(ch.images.clone());
-            let mut u = ch.initial_velocity(0.0, flow.top());
-            match ch.advance(&mut ex, RHO, flow.gx(), dt, 1, &mut u) {
+            let mut u = ch.initial_velocity(0.0, flow.top_speed());
+            match ch.advance(&mut ex, RHO, flow.body_acceleration(), dt, 1, &mut u) {
                 Err(StepError::StabilityLimit {
                     value, max, limit, ..
                 }) => {
@@ -160,14 +95,10 @@ fn implicit_reaches_steady_state_at_any_diffusion_number_explicit_is_refused_or_
             }
             // Forced: blows up (NaN error or growth by 1e6 over the steady maximum) within 200 steps.
             let mut ex = ex.forced(true);
-            let umax = if flow == Flow::Couette {
-                V0
-            } else {
-                F * H * H / (8.0 * NU)
-            };
+            let umax = flow.steady_max_speed();
             let mut blew = false;
             for _ in 0..200 {
-                match ch.advance(&mut ex, RHO, flow.gx(), dt, 1, &mut u) {
+                match ch.advance(&mut ex, RHO, flow.body_acceleration(), dt, 1, &mut u) {
                     Err(StepError::NonFinite { .. }) => {
                         blew = true;
                         break;
@@ -192,7 +123,7 @@ fn explicit_below_its_limit_is_stable() {
     let dt = 0.95 / rate;
     let mut ex = ExplicitViscosity::uniform(ch.len(), RHO * NU).with_images(ch.images.clone());
     let mut u = ch.initial_velocity(0.0, V0);
-    let steps = (2.0 * H * H / NU / dt).ceil() as usize;
+    let steps = (STEADY_TIME / dt).ceil() as usize;
     let run = ch
         .advance(&mut ex, RHO, 0.0, dt, steps, &mut u)
         .expect("explicit within limit");
@@ -207,29 +138,17 @@ fn variable_viscosity_poiseuille_factor_1e4() {
     // at l0 = H/20 neighbours differ by 10^0.2 (relative L2 3.5 %), at H/40 by 10^0.1.
     let rows = 40;
     let ch = PeriodicChannel::new(H, rows, 4, 2.1).expect("channel");
-    let eta0 = RHO * NU;
-    let decades = 4.0;
-    // Wall particles get the profile's extension (they enter the harmonic mean).
-    let eta = ch.field(|y| eta0 * 10f64.powf(decades * y / H));
-    let exact = |y: f64| variable_viscosity_poiseuille(y, H, RHO, F, eta0, decades);
     let mut prev: Option<Vec<Vector2<f64>>> = None;
     for solver in [
         SolverKind::PcgJacobi,
         SolverKind::PcgIc0,
         SolverKind::Direct,
     ] {
-        let mut im = ImplicitViscosity::new(eta.clone())
-            .with_images(ch.images.clone())
-            .with_solver(solver);
-        let mut u = ch.initial_velocity(0.0, 0.0);
-        // dt = 1e3 H^2 rho / eta_min: a few steps reach the steady state.
-        let run = ch
-            .advance(&mut im, RHO, F, 1e3 * H * H / NU, 5, &mut u)
-            .expect("implicit");
-        let err = ch.relative_l2(&u, exact);
+        let run = variable_viscosity_poiseuille_run(&ch, 4.0, solver).expect("implicit");
+        let (u, err) = (run.velocity, run.error);
         eprintln!(
             "variable viscosity (1e4) l0=H/{rows} {solver:?}: rel L2 {err:.3e}, {} iterations",
-            run.iterations
+            run.summary.iterations
         );
         assert!(err <= 0.02, "{solver:?}: {err}");
         if let Some(p) = &prev {

@@ -143,7 +143,7 @@ fn crank_nicolson_option_is_more_accurate_in_time() {
             .with_theta(theta);
         let mut u = ch.initial_velocity(0.0, V0);
         ch.advance(&mut im, RHO, 0.0, dt, 10, &mut u).expect("run");
-        errs.push(ch.table_error(&u, Flow::Couette.top(), &table, 0.0225));
+        errs.push(ch.table_error(&u, Flow::Couette.top_speed(), &table, 0.0225));
     }
     eprintln!("Couette t=0.0225, l0=H/20, dt={dt:.2e}: rel L2 backward Euler {:.3e}, Crank-Nicolson {:.3e}", errs[0], errs[1]);
     assert!(errs[1] < errs[0]);
