@@ -75,6 +75,20 @@ pub trait GradientScheme<const D: usize>: Sync {
             })
     }
 
+    /// Divergence `<div u>_i = tr L_i = sum_j (u_j - u_i) . g_ij` of one particle; `g` is
+    /// scratch for the stencil. The default is the trace of
+    /// [`vector_gradient_at`](Self::vector_gradient_at); schemes may override it with a cheaper
+    /// pass of the same value.
+    fn divergence_at<W: WeightFunction>(
+        &self,
+        ctx: &OperatorContext<'_, D, W>,
+        i: usize,
+        u: &[SVector<f64, D>],
+        g: &mut Vec<SVector<f64, D>>,
+    ) -> f64 {
+        self.vector_gradient_at(ctx, i, u, g).trace()
+    }
+
     /// Short name for reports.
     fn name(&self) -> &'static str;
 }
@@ -131,6 +145,26 @@ impl<const D: usize> GradientScheme<D> for StandardGradient {
         _g: &mut Vec<SVector<f64, D>>,
     ) -> SMatrix<f64, D, D> {
         standard_sums(ctx, i, u).0
+    }
+    /// The diagonal of [`standard_sums`]' `A` only (`D` products per pair instead of `2 D^2`),
+    /// summed in the order of `trace`: bitwise the trace of the full tensor.
+    fn divergence_at<W: WeightFunction>(
+        &self,
+        ctx: &OperatorContext<'_, D, W>,
+        i: usize,
+        u: &[SVector<f64, D>],
+        _g: &mut Vec<SVector<f64, D>>,
+    ) -> f64 {
+        let c = D as f64 / ctx.n0();
+        let ui = u[i];
+        let mut diagonal = SVector::<f64, D>::zeros();
+        for p in ctx.pairs(i) {
+            if p.w > 0.0 {
+                let g0 = p.r_ij * (c * p.w / (p.r * p.r));
+                diagonal += (u[p.j] - ui).component_mul(&g0);
+            }
+        }
+        diagonal.iter().fold(0.0, |t, d| t + d)
     }
     fn name(&self) -> &'static str {
         "standard MPS"

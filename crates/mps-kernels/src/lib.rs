@@ -69,7 +69,8 @@ pub use periodic::PeriodicBox;
 pub use permutation::Permutation;
 pub use stencil::{Stencil, StencilRow};
 pub use vector_ops::{
-    divergence, equivalent_strain_rate, equivalent_strain_rates, strain_rate, velocity_gradient,
+    divergence, divergence_where, equivalent_strain_rate, equivalent_strain_rates, strain_rate,
+    velocity_gradient,
 };
 pub use verlet::{filter_within, VerletNeighbors};
 pub use weight::{InverseDistance, Quadratic, WeightFunction, WendlandC2};

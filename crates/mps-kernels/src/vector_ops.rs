@@ -35,12 +35,33 @@ pub fn divergence<const D: usize, W: WeightFunction, S: GradientScheme<D>>(
     u: &[SVector<f64, D>],
     out: &mut [f64],
 ) -> Result<()> {
+    divergence_where(ctx, scheme, u, |_| true, out)
+}
+
+/// [`divergence`] on the rows where `needed(i)` holds, `0` on the others: for a caller that
+/// reads only some rows (the pressure source reads only the unknowns of the pressure equation).
+pub fn divergence_where<const D: usize, W, S, F>(
+    ctx: &OperatorContext<'_, D, W>,
+    scheme: &S,
+    u: &[SVector<f64, D>],
+    needed: F,
+    out: &mut [f64],
+) -> Result<()>
+where
+    W: WeightFunction,
+    S: GradientScheme<D>,
+    F: Fn(usize) -> bool + Sync,
+{
     check_len("vector field", ctx.len(), u.len())?;
     check_len("divergence output", ctx.len(), out.len())?;
     out.par_iter_mut()
         .enumerate()
         .for_each_init(Vec::new, |g, (i, o)| {
-            *o = scheme.vector_gradient_at(ctx, i, u, g).trace()
+            *o = if needed(i) {
+                scheme.divergence_at(ctx, i, u, g)
+            } else {
+                0.0
+            }
         });
     Ok(())
 }

@@ -48,8 +48,8 @@ use crate::regularisation::{
 use crate::surface::SurfaceDetection;
 use crate::viscous::{ViscousStats, ViscousTerm};
 use mps_kernels::{
-    divergence, number_density, CorrectedGradient, GradientScheme, LatticeConstants, PeriodicBox,
-    StandardGradient, VerletNeighbors, WeightFunction,
+    divergence_where, number_density, CorrectedGradient, GradientScheme, LatticeConstants,
+    PeriodicBox, StandardGradient, VerletNeighbors, WeightFunction,
 };
 use nalgebra::SVector;
 use rayon::prelude::*;
@@ -348,12 +348,16 @@ where
         let ctx_g = ctx.gradient;
         let div_u = if self.source.needs_divergence() {
             self.div.resize(n, 0.0);
+            // Only the rows that can be unknowns of the PPE read their divergence.
+            let (kind, surface) = (&p.kind, &self.surface);
+            let unknown = |i: usize| kind[i] != ParticleKind::Dummy && !surface[i];
+            let (u, div) = (&p.velocity, &mut self.div);
             match cfg.divergence {
                 DivergenceScheme::Standard => {
-                    divergence(&ctx_g, &StandardGradient, &p.velocity, &mut self.div)?
+                    divergence_where(&ctx_g, &StandardGradient, u, unknown, div)?
                 }
                 DivergenceScheme::Corrected => {
-                    divergence(&ctx_g, &CorrectedGradient, &p.velocity, &mut self.div)?
+                    divergence_where(&ctx_g, &CorrectedGradient, u, unknown, div)?
                 }
             }
             Some(&self.div[..])

@@ -7,37 +7,53 @@
 //! burst of tasks first fills them, at moments that depend on the scheduling, so a test cannot
 //! demand an exact zero in every step; it bounds the total instead.
 //!
-//! A counting global allocator; this binary holds only these tests, and they run one after the
-//! other (a lock), so no other test allocates while one counts.
+//! A counting global allocator that counts only on the threads of the pool running the steps
+//! (a thread-local flag set by the pool's start handler): the test harness reporting a finished
+//! test, or the other test building its particles, allocate on their own threads at the same
+//! moments and made the counts flaky (about 4 runs in 10 failed on the 2-core machine) while
+//! every count was global. The tests also run one after the other (a lock).
 
 use mps_solvers::{
     ImplicitViscosity, Particles, SemiImplicitStep, StepConfig, StepReport, TimeStepControl,
 };
 use nalgebra::Vector2;
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
-/// Counts fresh allocations and reallocations (growth) separately.
+/// Counts fresh allocations and reallocations (growth) separately, on counted threads only.
 struct Counting;
 
 static FRESH: AtomicUsize = AtomicUsize::new(0);
 static GROWN: AtomicUsize = AtomicUsize::new(0);
 
+thread_local! {
+    /// Whether this thread's allocations count (a const initialiser without destructor: reading
+    /// it allocates nothing, as the allocator requires).
+    static COUNTED: Cell<bool> = const { Cell::new(false) };
+}
+
+fn count(counter: &AtomicUsize) {
+    if COUNTED.try_with(Cell::get).unwrap_or(false) {
+        counter.fetch_add(1, Ordering::Relaxed);
+    }
+}
+
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        FRESH.fetch_add(1, Ordering::Relaxed);
+        count(&FRESH);
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        FRESH.fetch_add(1, Ordering::Relaxed);
+        count(&FRESH);
         unsafe { System.alloc_zeroed(layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        GROWN.fetch_add(1, Ordering::Relaxed);
+        count(&GROWN);
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -48,7 +64,8 @@ static GLOBAL: Counting = Counting;
 static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
 /// Fresh allocations and reallocations of each of `steps` steps, inside a two-thread pool (so
-/// that the parallel paths run, whatever the machine), after `warm_up` uncounted steps.
+/// that the parallel paths run, whatever the machine; its threads are the counted ones), after
+/// `warm_up` uncounted steps.
 fn count_steps(
     p: &mut Particles<2>,
     warm_up: usize,
@@ -68,6 +85,7 @@ fn count_steps(
         .expect("a valid step");
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(2)
+        .start_handler(|_| COUNTED.with(|c| c.set(true)))
         .build()
         .expect("a thread pool");
     let mut counts = Vec::with_capacity(steps);
@@ -111,6 +129,8 @@ fn a_collapsing_column_only_grows_buffers() {
     assert!(rebuilds >= 1, "the window must include a Verlet rebuild");
     let fresh: usize = counts.iter().map(|c| c.0).sum();
     let grown: usize = counts.iter().map(|c| c.1).sum();
+    // The counter is live: the spreading column grows some buffer in the window.
+    assert!(grown > 0, "no growth counted: {counts:?}");
     // Growth with headroom: each buffer grows a few times at most while the column spreads.
     assert!(
         fresh <= 4 && grown <= 40,

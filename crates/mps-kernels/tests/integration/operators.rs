@@ -180,6 +180,16 @@ fn linear_field_exact<const D: usize>(side: usize, eps: f64, seed: u64, coeffs: 
         assert!((l[i] - a).norm() / a.norm() < 1e-10);
         assert!((div[i] - a.trace()).abs() / a.norm() < 1e-10);
     }
+    // The standard scheme's direct divergence is bitwise the trace of its velocity gradient,
+    // and the masked form leaves the rows it skips at zero.
+    let mut ls = vec![SMatrix::<f64, D, D>::zeros(); u.len()];
+    velocity_gradient(&ctx21, &StandardGradient, &u, &mut ls).unwrap();
+    let mut ds = vec![f64::NAN; u.len()];
+    divergence_where(&ctx21, &StandardGradient, &u, |i| i % 3 != 0, &mut ds).unwrap();
+    for i in 0..u.len() {
+        let expected = if i % 3 != 0 { ls[i].trace() } else { 0.0 };
+        assert_eq!(ds[i].to_bits(), expected.to_bits(), "row {i}");
+    }
 }
 
 proptest! {
