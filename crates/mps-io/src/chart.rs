@@ -248,9 +248,10 @@ where
     Ok(())
 }
 
-/// The corner of the plotting area (pixel ranges `area`) whose legend box would cover the least
+/// The place in the plotting area (pixel ranges `area`) whose legend box would cover the least
 /// of the drawn lines (`pixels`: each series' points in pixels, the segments between them
-/// sampled every 3 px); on a tie the first of lower right, upper right, upper left, lower left.
+/// sampled every 3 px): the four corners, then the middles of the right, left, top and bottom
+/// sides; on a tie the first in that order (lower right, upper right, upper left, lower left).
 /// The box is estimated from the labels: 7 px per character plus 40 px wide, 20 px per series
 /// plus 10 px high, 10 px from the frame.
 fn legend_corner(
@@ -268,11 +269,16 @@ fn legend_corner(
     let (w, h) = (7 * chars as i32 + 40, 20 * panel.series.len() as i32 + 10);
     let (left, right) = (xr.start + 10, xr.end - 10 - w);
     let (top, bottom) = (yr.start + 10, yr.end - 10 - h);
+    let (centre_x, middle) = ((xr.start + xr.end - w) / 2, (yr.start + yr.end - h) / 2);
     let corners = [
         (SeriesLabelPosition::LowerRight, right, bottom),
         (SeriesLabelPosition::UpperRight, right, top),
         (SeriesLabelPosition::UpperLeft, left, top),
         (SeriesLabelPosition::LowerLeft, left, bottom),
+        (SeriesLabelPosition::MiddleRight, right, middle),
+        (SeriesLabelPosition::MiddleLeft, left, middle),
+        (SeriesLabelPosition::UpperMiddle, centre_x, top),
+        (SeriesLabelPosition::LowerMiddle, centre_x, bottom),
     ];
     let covered = |x0: i32, y0: i32| {
         let inside = |(x, y): (f64, f64)| {
@@ -340,6 +346,15 @@ mod tests {
         assert!(matches!(
             legend_corner(area.clone(), &panel("rise"), &[rise]),
             SeriesLabelPosition::LowerRight
+        ));
+        // Lines along the top and the bottom leave the middle of the right side free.
+        let bands = vec![
+            (0..=40).map(|k| (10 * k, 20)).collect::<Vec<_>>(),
+            (0..=40).map(|k| (10 * k, 285)).collect::<Vec<_>>(),
+        ];
+        assert!(matches!(
+            legend_corner(area.clone(), &panel("band"), &bands),
+            SeriesLabelPosition::MiddleRight
         ));
         // Only the segment between two far points crosses the lower right: it still counts.
         let diagonal = vec![vec![(0, 0), (400, 300)]];
