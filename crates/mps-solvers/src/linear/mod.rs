@@ -75,6 +75,7 @@ pub mod partition;
 mod pcg;
 mod precond;
 mod reuse;
+mod row_dot;
 mod solver;
 mod stats;
 mod stencil_system;

@@ -15,6 +15,7 @@
 //! so the result does not depend on the number of threads.
 
 use super::partition::RowGroups;
+use super::row_dot::{sparse_dot, sparse_dot_k};
 use super::SolverError;
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use rayon::prelude::*;
@@ -194,11 +195,7 @@ impl CsrMatrix {
             for (k, yi) in ys.iter_mut().enumerate() {
                 let i = i0 + k;
                 let (s, e) = (rp[i], rp[i + 1]);
-                let mut acc = 0.0;
-                for (c, v) in ci[s..e].iter().zip(&va[s..e]) {
-                    acc += v * x[*c as usize];
-                }
-                *yi = acc;
+                *yi = sparse_dot(&ci[s..e], &va[s..e], |c| x[c]);
             }
         };
         if self.n < 4 * ROW_CHUNK {
@@ -260,15 +257,8 @@ impl CsrMatrix {
         let kernel = |i0: usize, ys: &mut [f64]| {
             for (r, yr) in ys.chunks_exact_mut(K).enumerate() {
                 let i = i0 + r;
-                let mut acc = [0.0f64; K];
-                for p in rp[i]..rp[i + 1] {
-                    let v = va[p];
-                    let j = ci[p] as usize * K;
-                    let xj = &x[j..j + K];
-                    for q in 0..K {
-                        acc[q] += v * xj[q];
-                    }
-                }
+                let (s, e) = (rp[i], rp[i + 1]);
+                let acc = sparse_dot_k::<K, f64>(&ci[s..e], &va[s..e], |c| &x[c * K..c * K + K]);
                 yr.copy_from_slice(&acc);
             }
         };

@@ -46,7 +46,7 @@ use rayon::prelude::*;
 
 mod sweeps;
 
-use sweeps::sparse_dot;
+use super::row_dot::sparse_dot;
 
 /// Relative threshold below which an IC(0) pivot counts as failed.
 const PIVOT_EPS: f64 = 1e-12;

@@ -3,6 +3,7 @@
 //! interleaved vectors, with the partial-sum dot products that keep every vector bitwise equal to
 //! its single-vector sweep.
 
+use super::super::row_dot::sparse_dot_k;
 use super::Ic0;
 use mps_kernels::pieces::for_each_piece;
 
@@ -19,7 +20,7 @@ impl Ic0 {
         for i in rows {
             let s = self.l_ptr[i];
             let d = self.l_ptr[i + 1] - 1;
-            let sum = sparse_dot_k::<K>(&self.l_col[s..d], &self.l_val[s..d], |c| {
+            let sum = sparse_dot_k::<K, f32>(&self.l_col[s..d], &self.l_val[s..d], |c| {
                 &y[c * K..c * K + K]
             });
             let inv = self.inv_diag[i];
@@ -127,7 +128,7 @@ impl Ic0 {
                     &done[c * K..c * K + K]
                 }
             };
-            let sum = sparse_dot_k::<K>(&self.l_col[s..d], &self.l_val[s..d], y);
+            let sum = sparse_dot_k::<K, f32>(&self.l_col[s..d], &self.l_val[s..d], y);
             let mut acc = [0.0f64; K];
             for q in 0..K {
                 acc[q] = r[i * K + q] - sum[q];
@@ -172,62 +173,4 @@ impl Ic0 {
             }
         }
     }
-}
-
-/// `sum_q vals[q] x(cols[q])` for `K` interleaved vectors (`x(c)` the `K` values of column
-/// `c`), with four partial sums per vector added in the order of [`sparse_dot`] (so one vector
-/// of a `K`-vector sweep equals the single-vector sweep bitwise).
-#[inline]
-fn sparse_dot_k<'a, const K: usize>(
-    cols: &[u32],
-    vals: &[f32],
-    x: impl Fn(usize) -> &'a [f64],
-) -> [f64; K] {
-    let mut part = [[0.0f64; K]; 4];
-    let whole = cols.len() / 4 * 4;
-    for (c, v) in cols[..whole]
-        .chunks_exact(4)
-        .zip(vals[..whole].chunks_exact(4))
-    {
-        for t in 0..4 {
-            let (xv, l) = (x(c[t] as usize), f64::from(v[t]));
-            for q in 0..K {
-                part[t][q] += xv[q] * l;
-            }
-        }
-    }
-    let mut sum = [0.0f64; K];
-    let mut tail = [0.0f64; K];
-    for (&c, &v) in cols[whole..].iter().zip(&vals[whole..]) {
-        let (xv, l) = (x(c as usize), f64::from(v));
-        for q in 0..K {
-            tail[q] += xv[q] * l;
-        }
-    }
-    for q in 0..K {
-        sum[q] = (part[0][q] + part[1][q]) + (part[2][q] + part[3][q]) + tail[q];
-    }
-    sum
-}
-
-/// `sum_q x(cols[q]) vals[q]` with four partial sums (independent chains of additions, so that
-/// the products of a row do not wait on each other: the IC(0) factorisation's row-times-row
-/// products and the one-vector forward sweep), added in a fixed order.
-#[inline]
-pub(super) fn sparse_dot(cols: &[u32], vals: &[f32], x: impl Fn(usize) -> f64) -> f64 {
-    let mut part = [0.0f64; 4];
-    let whole = cols.len() / 4 * 4;
-    for (c, v) in cols[..whole]
-        .chunks_exact(4)
-        .zip(vals[..whole].chunks_exact(4))
-    {
-        for t in 0..4 {
-            part[t] += x(c[t] as usize) * f64::from(v[t]);
-        }
-    }
-    let mut tail = 0.0;
-    for (&c, &v) in cols[whole..].iter().zip(&vals[whole..]) {
-        tail += x(c as usize) * f64::from(v);
-    }
-    (part[0] + part[1]) + (part[2] + part[3]) + tail
 }
