@@ -200,7 +200,7 @@ pub fn line_panels(
 
 /// Decimals of the tick labels of an axis spanning `span`: enough to tell ticks about a tenth
 /// of the span apart (0 for spans of 10 and more, 2 for a span of 0.5, at most 6).
-fn tick_decimals(span: f64) -> usize {
+pub(crate) fn tick_decimals(span: f64) -> usize {
     if !(span.is_finite() && span > 0.0) {
         return 2;
     }

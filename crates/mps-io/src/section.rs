@@ -14,7 +14,7 @@
 //! - **squares**: the particles of the slab `|y - y0| <= half_width` drawn as squares of
 //!   `1.1 spacing`, which shows the particle arrangement itself (crowding, seams).
 
-use crate::chart::{draw_err, draw_png, register_bundled_font};
+use crate::chart::{draw_err, draw_png, register_bundled_font, tick_decimals};
 use crate::OutputError;
 use nalgebra::Vector3;
 use plotters::prelude::*;
@@ -353,7 +353,8 @@ pub fn render_section(
             }
             return Ok(());
         }
-        // Colour bar.
+        // Colour bar, its labels with the decimals its span needs (0 for kelvin, 2 for m/s).
+        let decimals = tick_decimals(span);
         let mut cb = ChartBuilder::on(&bar)
             .margin_top(40)
             .margin_bottom(50)
@@ -366,7 +367,7 @@ pub fn render_section(
             .disable_mesh()
             .disable_x_axis()
             .y_labels(6)
-            .y_label_formatter(&|v| format!("{v:.3}"))
+            .y_label_formatter(&|v| format!("{v:.*}", decimals, v = *v))
             .draw()
             .map_err(draw_err(path))?;
         let steps = 100;
