@@ -10,7 +10,7 @@
 //! counts. `--sizes` lists particle spacings in mm for the size sweep, each optionally on its own
 //! scene (`scenes/quick.toml@0.5`) (2 warm-up and 3 timed
 //! steps each, on the largest thread count). `--write` writes the Markdown report, opened by
-//! `examples/bench_fsw_head.md`, to the given file (written to a temporary file and renamed).
+//! `examples/bench_fsw_head.md`, to the given file (atomically: `write_atomic`).
 
 use mps_fsw::fsw_case::{volume_simulation, FswStepReport, SceneConfig, ValidatedScene};
 use mps_fsw::mps_kernels::NeighborSearch;
@@ -416,9 +416,7 @@ fn main() {
             std::env::args().skip(1).collect::<Vec<_>>().join(" "),
             load.split_whitespace().take(3).collect::<Vec<_>>().join(" ")
         );
-        let tmp = format!("{path}.tmp");
-        std::fs::write(&tmp, text)
-            .and_then(|_| std::fs::rename(&tmp, &path))
+        mps_fsw::output::write_atomic(std::path::Path::new(&path), text.as_bytes())
             .unwrap_or_else(|e| panic!("writing {path}: {e}"));
         eprintln!("wrote {path}");
     }

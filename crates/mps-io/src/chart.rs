@@ -236,12 +236,12 @@ where
                 .map_err(draw_err(path))?;
         }
     }
-    let corner = legend_corner(chart.plotting_area().get_pixel_range(), panel, &pixels);
+    let place = legend_position(chart.plotting_area().get_pixel_range(), panel, &pixels);
     chart
         .configure_series_labels()
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
-        .position(corner)
+        .position(place)
         .label_font(("sans-serif", 13))
         .draw()
         .map_err(draw_err(path))?;
@@ -254,7 +254,7 @@ where
 /// sides; on a tie the first in that order (lower right, upper right, upper left, lower left).
 /// The box is estimated from the labels: 7 px per character plus 40 px wide, 20 px per series
 /// plus 10 px high, 10 px from the frame.
-fn legend_corner(
+fn legend_position(
     area: (std::ops::Range<i32>, std::ops::Range<i32>),
     panel: &Panel,
     pixels: &[Vec<(i32, i32)>],
@@ -270,7 +270,7 @@ fn legend_corner(
     let (left, right) = (xr.start + 10, xr.end - 10 - w);
     let (top, bottom) = (yr.start + 10, yr.end - 10 - h);
     let (centre_x, middle) = ((xr.start + xr.end - w) / 2, (yr.start + yr.end - h) / 2);
-    let corners = [
+    let places = [
         (SeriesLabelPosition::LowerRight, right, bottom),
         (SeriesLabelPosition::UpperRight, right, top),
         (SeriesLabelPosition::UpperLeft, left, top),
@@ -302,7 +302,7 @@ fn legend_corner(
         count
     };
     let mut best = (usize::MAX, SeriesLabelPosition::LowerRight);
-    for (position, x0, y0) in corners {
+    for (position, x0, y0) in places {
         let c = covered(x0, y0);
         if c < best.0 {
             best = (c, position);
@@ -338,13 +338,13 @@ mod tests {
         // A decay from the upper left to the lower right (pixel y grows downwards).
         let decay: Vec<(i32, i32)> = (0..=40).map(|k| (10 * k, 7 * k)).collect();
         assert!(matches!(
-            legend_corner(area.clone(), &panel("exp(-t / tau)"), &[decay]),
+            legend_position(area.clone(), &panel("exp(-t / tau)"), &[decay]),
             SeriesLabelPosition::UpperRight
         ));
         // A rise from the lower left to the upper right leaves the lower right free.
         let rise: Vec<(i32, i32)> = (0..=40).map(|k| (10 * k, 300 - 7 * k)).collect();
         assert!(matches!(
-            legend_corner(area.clone(), &panel("rise"), &[rise]),
+            legend_position(area.clone(), &panel("rise"), &[rise]),
             SeriesLabelPosition::LowerRight
         ));
         // Lines along the top and the bottom leave the middle of the right side free.
@@ -353,13 +353,13 @@ mod tests {
             (0..=40).map(|k| (10 * k, 285)).collect::<Vec<_>>(),
         ];
         assert!(matches!(
-            legend_corner(area.clone(), &panel("band"), &bands),
+            legend_position(area.clone(), &panel("band"), &bands),
             SeriesLabelPosition::MiddleRight
         ));
         // Only the segment between two far points crosses the lower right: it still counts.
         let diagonal = vec![vec![(0, 0), (400, 300)]];
         assert!(!matches!(
-            legend_corner(area, &panel("d"), &diagonal),
+            legend_position(area, &panel("d"), &diagonal),
             SeriesLabelPosition::LowerRight
         ));
     }

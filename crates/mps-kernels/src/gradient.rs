@@ -5,7 +5,7 @@
 //! The gradient of a scalar, the velocity-gradient tensor and the divergence are all evaluated
 //! from that one stencil (see [`crate::vector_ops`]).
 
-use crate::context::OperatorContext;
+use crate::context::{OperatorContext, Pair};
 use crate::error::{check_len, Result};
 use crate::least_squares::{fit_values, with_fit};
 use crate::weight::WeightFunction;
@@ -93,6 +93,14 @@ pub trait GradientScheme<const D: usize>: Sync {
     fn name(&self) -> &'static str;
 }
 
+/// The standard stencil vector `g0_ij = c r_ij w_ij / |r_ij|^2` (1/m) of a pair with `w > 0`,
+/// `c = d / n0`: the one place of the formula for the stencil, the gradient sums and the
+/// divergence.
+#[inline]
+fn standard_stencil<const D: usize>(p: &Pair<D>, c: f64) -> SVector<f64, D> {
+    p.r_ij * (c * p.w / (p.r * p.r))
+}
+
 /// `sum_j (u_j - u_i) g0_ij^T` and the moment matrix `sum_j g0_ij r_ij^T` of the standard
 /// stencil `g0_ij = (d/n0) r_ij w_ij / |r_ij|^2`, in one pass over the pairs of `i`.
 #[inline]
@@ -107,7 +115,7 @@ fn standard_sums<const D: usize, W: WeightFunction>(
     let mut m = SMatrix::<f64, D, D>::zeros();
     for p in ctx.pairs(i) {
         if p.w > 0.0 {
-            let g0 = p.r_ij * (c * p.w / (p.r * p.r));
+            let g0 = standard_stencil(&p, c);
             a += (u[p.j] - ui) * g0.transpose();
             m += g0 * p.r_ij.transpose();
         }
@@ -131,7 +139,7 @@ impl<const D: usize> GradientScheme<D> for StandardGradient {
         g.clear();
         g.extend(ctx.pairs(i).map(|p| {
             if p.w > 0.0 {
-                p.r_ij * (c * p.w / (p.r * p.r))
+                standard_stencil(&p, c)
             } else {
                 SVector::zeros()
             }
@@ -160,7 +168,7 @@ impl<const D: usize> GradientScheme<D> for StandardGradient {
         let mut diagonal = SVector::<f64, D>::zeros();
         for p in ctx.pairs(i) {
             if p.w > 0.0 {
-                let g0 = p.r_ij * (c * p.w / (p.r * p.r));
+                let g0 = standard_stencil(&p, c);
                 diagonal += (u[p.j] - ui).component_mul(&g0);
             }
         }

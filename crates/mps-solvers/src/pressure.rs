@@ -229,6 +229,14 @@ pub struct PressureStats {
     pub preconditioner_reused: bool,
 }
 
+/// Whether a particle of `kind`, on the free surface or not, is a candidate unknown of the
+/// pressure equation: every particle but dummies and free-surface ones (`P = 0` there). A
+/// candidate cut off from the surface without compressibility is dropped later
+/// ([`PressureStats::isolated`]). The step reads the velocity divergence of these rows only.
+pub(crate) fn may_be_unknown(kind: ParticleKind, surface: bool) -> bool {
+    kind != ParticleKind::Dummy && !surface
+}
+
 /// Assembles and solves the PPE; keeps its buffers between steps.
 #[derive(Debug, Clone, Default)]
 pub struct PressureSystem {
@@ -344,7 +352,7 @@ impl PressureSystem {
         // Unknown candidates and, without compressibility, their connection to the surface.
         self.candidate.clear();
         self.candidate
-            .extend((0..n).map(|i| kind[i] != ParticleKind::Dummy && !surface[i]));
+            .extend((0..n).map(|i| may_be_unknown(kind[i], surface[i])));
         let mut isolated = 0;
         if alpha == 0.0 {
             self.reached.clear();

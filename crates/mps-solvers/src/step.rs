@@ -36,7 +36,7 @@ use crate::error::{check_positive, StepError};
 use crate::linear::LinearSolver;
 use crate::particles::{ParticleKind, Particles};
 use crate::pressure::{
-    PressureSettings, PressureSource, PressureStats, PressureSystem, SourceInput,
+    may_be_unknown, PressureSettings, PressureSource, PressureStats, PressureSystem, SourceInput,
 };
 pub use crate::regularisation::Collision;
 #[cfg(doc)]
@@ -350,7 +350,7 @@ where
             self.div.resize(n, 0.0);
             // Only the rows that can be unknowns of the PPE read their divergence.
             let (kind, surface) = (&p.kind, &self.surface);
-            let unknown = |i: usize| kind[i] != ParticleKind::Dummy && !surface[i];
+            let unknown = |i: usize| may_be_unknown(kind[i], surface[i]);
             let (u, div) = (&p.velocity, &mut self.div);
             match cfg.divergence {
                 DivergenceScheme::Standard => {

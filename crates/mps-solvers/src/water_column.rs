@@ -105,7 +105,7 @@ pub fn bottom_pressure<const D: usize>(p: &Particles<D>, l0: f64) -> (f64, f64) 
 
 /// Runs `step` for `steps` steps on the water column `p` at spacing `l0` (m) and returns the
 /// means of [`bottom_pressure`] over the last third of the steps: the bottom pressure (Pa) to be
-/// compared with `rho g h0`, and the column height (m).
+/// compared with `rho g h0`, and the column height (m); `(NaN, NaN)` for `steps = 0`.
 pub fn settled_bottom_pressure<const D: usize, L: LinearSolver>(
     step: &mut MpsBasicStep<D, L>,
     p: &mut Particles<D>,
@@ -122,8 +122,10 @@ pub fn settled_bottom_pressure<const D: usize, L: LinearSolver>(
             count += 1;
         }
     }
-    let count = count.max(1) as f64;
-    Ok((pressure / count, height / count))
+    if count == 0 {
+        return Ok((f64::NAN, f64::NAN));
+    }
+    Ok((pressure / count as f64, height / count as f64))
 }
 
 /// Martin & Moyce (1952), Table 2, `n^2 = 2` (column twice as high as wide): `(T, Z)` with

@@ -48,9 +48,11 @@ impl MorrisFlow {
     /// Both flows, Poiseuille first.
     pub const BOTH: [MorrisFlow; 2] = [MorrisFlow::Poiseuille, MorrisFlow::Couette];
 
-    /// The published series solution as a table of `(t, y, u_x)` rows (s, m, m/s).
-    pub fn table(self) -> Vec<ProfileSample> {
-        let text = match self {
+    /// The published series solution as a table of `(t, y, u_x)` rows (s, m, m/s), parsed
+    /// from the CSV shipped with the crate ([`parse_profile_table`]'s errors if it were
+    /// malformed).
+    pub fn table(self) -> Result<Vec<ProfileSample>, StepError> {
+        parse_profile_table(match self {
             MorrisFlow::Poiseuille => {
                 include_str!(
                     "../../tests/integration/data/morris1997_poiseuille_startup_series.csv"
@@ -59,9 +61,7 @@ impl MorrisFlow {
             MorrisFlow::Couette => {
                 include_str!("../../tests/integration/data/morris1997_couette_startup_series.csv")
             }
-        };
-        // The tables ship with the crate and are parsed by a test: never empty in a build.
-        parse_profile_table(text).unwrap_or_default()
+        })
     }
 
     /// Body acceleration along `x` (m/s^2).
@@ -107,7 +107,7 @@ impl MorrisFlow {
         model: &mut V,
         dt: f64,
     ) -> Result<Startup, StepError> {
-        let table = self.table();
+        let table = self.table()?;
         let mut u = channel.initial_velocity(0.0, self.top_speed());
         let mut t_now = 0.0;
         let mut errors = Vec::new();

@@ -22,7 +22,7 @@ pub(crate) fn channel() -> PeriodicChannel {
 #[test]
 fn series_solutions_match_the_tables() {
     for flow in Flow::BOTH {
-        for s in flow.table() {
+        for s in flow.table().expect("table parses") {
             let u = flow.exact(s.y, s.t);
             assert!(
                 (u - s.u).abs() <= 1e-12 + 1e-6 * 2.5e-5,

@@ -135,7 +135,7 @@ fn crank_nicolson_option_is_more_accurate_in_time() {
     let ch = channel();
     let n = ch.len();
     let dt = 0.0225 / 10.0;
-    let table = Flow::Couette.table();
+    let table = Flow::Couette.table().expect("table parses");
     let mut errs = Vec::new();
     for theta in [1.0, 0.5] {
         let mut im = ImplicitViscosity::uniform(n, RHO * NU)

@@ -232,19 +232,17 @@ impl CsrMatrix {
             3 => self.spmv_k::<3>(x, y),
             4 => self.spmv_k::<4>(x, y),
             _ => {
-                // Generic width: one pass per row over the k components.
+                // Generic width: each component's row product on its own, in the order of the
+                // single-vector product (so this width too equals k single products bitwise).
                 let (rp, ci, va) = (&self.row_ptr, &self.col_idx, &self.values);
                 y.par_chunks_mut(ROW_CHUNK * k)
                     .enumerate()
                     .for_each(|(c, ys)| {
                         for (r, yr) in ys.chunks_mut(k).enumerate() {
                             let i = c * ROW_CHUNK + r;
-                            yr.fill(0.0);
-                            for p in rp[i]..rp[i + 1] {
-                                let (v, j) = (va[p], ci[p] as usize * k);
-                                for (q, yq) in yr.iter_mut().enumerate() {
-                                    *yq += v * x[j + q];
-                                }
+                            let (s, e) = (rp[i], rp[i + 1]);
+                            for (q, yq) in yr.iter_mut().enumerate() {
+                                *yq = sparse_dot(&ci[s..e], &va[s..e], |j| x[j * k + q]);
                             }
                         }
                     });

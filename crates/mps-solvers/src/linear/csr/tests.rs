@@ -109,3 +109,32 @@ fn parallel_build_equals_sequential() {
     }
     assert_eq!(a, b.finish().expect("sequential"));
 }
+
+#[test]
+fn a_multi_vector_product_equals_the_single_products_bitwise() {
+    // Rows of 1 to 13 entries (the four partial sums and their tail), irrational values so
+    // that a different order of the additions would show in the last bits; every width,
+    // the unrolled ones (2 to 4) and the generic one (5, 6).
+    let n = 300;
+    let mut b = CsrBuilder::new(n);
+    for i in 0..n {
+        let offs: Vec<(usize, f64)> = (1..=(i % 13))
+            .map(|d| ((i + 7 * d) % n, -((i * d) as f64 + 0.1).sqrt()))
+            .collect();
+        b.push_row(20.0 + (i as f64).sin(), offs).expect("row");
+    }
+    let a = b.finish().expect("matrix");
+    for k in 1..=6 {
+        let x: Vec<f64> = (0..n * k).map(|t| (t as f64 * 0.37).cos()).collect();
+        let mut y = vec![0.0; n * k];
+        a.spmv_multi(&x, &mut y, k).expect("multi");
+        for c in 0..k {
+            let xc: Vec<f64> = (0..n).map(|i| x[i * k + c]).collect();
+            let mut yc = vec![0.0; n];
+            a.spmv(&xc, &mut yc).expect("single");
+            for i in 0..n {
+                assert_eq!(y[i * k + c].to_bits(), yc[i].to_bits(), "k {k} row {i}");
+            }
+        }
+    }
+}
