@@ -293,3 +293,44 @@ fn the_backing_plate_is_an_extra_heat_sink_off_by_default() {
     assert!(with_backing > air, "{with_backing} vs {air}");
     assert_eq!(FswPhysics::default().backing_h, 0.0);
 }
+
+/// The plastic heat against the viscous solve's own dissipation on the reduced quick scene
+/// (about 5 800 particles, 30 steps). The normalised source is `beta` times the pair
+/// dissipation of the step's `u*` (under the updated viscosity, at the new positions: within
+/// 2 % of the solve's own audit); the paper's continuum source `beta 3 eta epsdot^2` falls
+/// short of it (kernel smoothing of the thin shear layer at `l0 = 0.5 mm`). Measured at step
+/// 30: continuum 0.712 of `beta` times the pair dissipation, normalised 0.999; against the
+/// stress-based `omega M` of this small tool (probe radius 2 `l0`, 3 ms from rest): 0.551 and
+/// 0.769, the pair dissipation itself 0.774 and 0.771.
+#[test]
+fn the_normalised_plastic_heat_follows_the_viscous_dissipation_the_continuum_source_misses() {
+    use crate::common::{tiny_volume, validated};
+    use mps_fsw::fsw_case::run::volume_simulation;
+    let run = |extra: &str| {
+        let scene = validated(&format!("{}{extra}", tiny_volume(30)));
+        let mut sim = volume_simulation(&scene).unwrap();
+        let mut last = None;
+        for _ in 0..30 {
+            last = Some(sim.step().unwrap());
+        }
+        let r = last.unwrap();
+        let beta = 0.9;
+        let power = r.loads.torque * sim.motion().omega();
+        let pair = r.mps.viscous.pair_dissipation * sim.particle_volume();
+        (
+            r.plastic_heat / (beta * pair),
+            r.plastic_heat / (beta * power),
+            pair / power,
+        )
+    };
+    let (continuum, continuum_m, pair_c) = run("");
+    let (normalised, normalised_m, pair_n) =
+        run("\n[physics]\nplastic_heat_source = \"normalised\"\n");
+    eprintln!(
+        "tiny volume, step 30: plastic heat / (beta pair dissipation): continuum {continuum:.4}, \
+         normalised {normalised:.4}; against beta omega M {continuum_m:.4} / {normalised_m:.4}; \
+         pair dissipation / omega M {pair_c:.4} / {pair_n:.4}"
+    );
+    assert!((normalised - 1.0).abs() < 0.02, "normalised {normalised}");
+    assert!(continuum < 0.9, "continuum {continuum}");
+}

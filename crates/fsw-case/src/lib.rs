@@ -53,7 +53,7 @@ pub use scene::{
 };
 pub use simulation::{
     Disc, EnergyTotals, FswPhysics, FswPressureSource, FswSimulation, FswStageSeconds,
-    FswStepReport, HeatSplit, NonFiniteValue, SimError, SimulationState, SurfaceDistance,
-    ToolKinematics, ToolLoads,
+    FswStepReport, HeatSplit, NonFiniteValue, PlasticHeatSource, SimError, SimulationState,
+    SurfaceDistance, ToolKinematics, ToolLoads,
 };
 pub use tool::{ConicalProbe, CylindricalProbe, FlatShoulder, Tool, ToolPart, ToolShape};

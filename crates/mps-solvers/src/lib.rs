@@ -75,6 +75,6 @@ pub use step::{
 };
 pub use surface::{SecondaryCriterion, SurfaceDetection};
 pub use viscous::{
-    ComponentIterations, ExplicitViscosity, ImplicitViscosity, NoViscosity, ViscousForm,
-    ViscousMethod, ViscousStats, ViscousTerm, ViscousWarmStart,
+    pair_dissipation_density, ComponentIterations, ExplicitViscosity, ImplicitViscosity,
+    NoViscosity, ViscousForm, ViscousMethod, ViscousStats, ViscousTerm, ViscousWarmStart,
 };

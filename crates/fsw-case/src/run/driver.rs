@@ -370,6 +370,12 @@ impl<'a, const D: usize> Driver<'a, D> {
             materials: self.scene.materials.describe(),
             material: self.scene.materials.workpiece_name.clone(),
             contact: self.scene.contact.describe(),
+            plastic_heat: self
+                .scene
+                .physics
+                .plastic_heat_source
+                .describe()
+                .to_string(),
             process: describe_process(self.scene),
             mean_friction_heat: half(3),
             heat_split: self.sim.heat_split(),

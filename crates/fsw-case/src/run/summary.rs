@@ -43,6 +43,8 @@ pub struct RunSummary {
     pub material: String,
     /// The contact condition ([`ContactModel::describe`](crate::ContactModel::describe)).
     pub contact: String,
+    /// The plastic heat source ([`PlasticHeatSource::describe`](crate::PlasticHeatSource::describe)).
+    pub plastic_heat: String,
     /// The process phases, e.g. `"plunge to 0.02 s, dwell to 0.05 s, weld"`.
     pub process: String,
     /// Mean friction heat of the slipping contact over the second half (W; W/m in 2-D).
@@ -79,6 +81,7 @@ impl std::fmt::Display for RunSummary {
         writeln!(f, "model                 {:?}", self.kind)?;
         writeln!(f, "material              {}", self.materials)?;
         writeln!(f, "contact               {}", self.contact)?;
+        writeln!(f, "plastic heat          {}", self.plastic_heat)?;
         writeln!(f, "process               {}", self.process)?;
         writeln!(
             f,

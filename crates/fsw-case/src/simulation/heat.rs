@@ -1,17 +1,57 @@
 //! The heat step of the coupled FSW step: plastic heat sources, convection flags and conduction (tool and workpiece).
 
-use super::{FswSimulation, SimError};
+use super::{FswSimulation, PlasticHeatSource, SimError};
 use mps_solvers::heat::HeatStats;
+use mps_solvers::ParticleKind;
+use nalgebra::SVector;
 
 impl<const D: usize> FswSimulation<D> {
-    /// Heat step at the current positions: sources, convection flags, conduction into the tool.
-    /// Returns the statistics, plastic heat (W), heat into the tool (W), convective loss (W).
+    /// Heat step at the current positions: sources ([`PlasticHeatSource`]), convection flags,
+    /// conduction into the tool. Returns the statistics, plastic heat (W), heat into the tool
+    /// (W), convective loss (W).
     pub(super) fn heat_step(
         &mut self,
         t0: f64,
         dt: f64,
     ) -> Result<(Option<HeatStats>, f64, f64, f64), SimError> {
         let heat_err = |source| SimError::Heat { time: t0, source };
+        if self.heat.is_none() {
+            return Ok((None, 0.0, 0.0, 0.0));
+        }
+        let step_err = |source| SimError::Step { time: t0, source };
+        let ctx = self
+            .step
+            .contexts_at(&self.particles.position)
+            .map_err(step_err)?
+            .laplacian;
+        if self.physics.plastic_heat_source == PlasticHeatSource::Normalised {
+            self.fixed.clear();
+            self.fixed.extend(
+                self.particles
+                    .kind
+                    .iter()
+                    .map(|k| *k != ParticleKind::Fluid),
+            );
+            // u* of the step's prediction (the corrected u^{k+1} carries the pressure
+            // correction's particle-scale roughness, 28 % more pair dissipation in the plan view).
+            self.u_star.clear();
+            self.u_star.extend(
+                self.step
+                    .viscous
+                    .last_prediction()
+                    .chunks_exact(D)
+                    .map(SVector::<f64, D>::from_column_slice),
+            );
+            mps_solvers::pair_dissipation_density(
+                &ctx,
+                self.physics.viscous_form,
+                &self.step.viscous.eta,
+                &self.fixed,
+                &self.u_star,
+                &mut self.pair_heat,
+            )
+            .map_err(step_err)?;
+        }
         let Some(heat) = self.heat.as_mut() else {
             return Ok((None, 0.0, 0.0, 0.0));
         };
@@ -21,9 +61,23 @@ impl<const D: usize> FswSimulation<D> {
         {
             let th = heat.particles_mut();
             let gen = &self.materials.heat_generation;
+            let eta = &self.step.viscous.eta;
+            let continuum =
+                |i: usize| self.share[i] * gen.rate_from_viscosity(eta[i], self.epsdot[i]);
+            let scale = match self.physics.plastic_heat_source {
+                PlasticHeatSource::Continuum => 1.0,
+                PlasticHeatSource::Normalised => {
+                    let paper: f64 = (0..kind.len()).map(continuum).sum();
+                    let pairs = gen.beta() * self.pair_heat.iter().sum::<f64>();
+                    if paper > 0.0 {
+                        pairs / paper
+                    } else {
+                        1.0
+                    }
+                }
+            };
             for i in 0..kind.len() {
-                th.source[i] = self.share[i]
-                    * gen.rate_from_viscosity(self.step.viscous.eta[i], self.epsdot[i]);
+                th.source[i] = scale * continuum(i);
                 th.convection[i] = if self.bottom[i] {
                     self.physics.backing_h
                 } else if surface.get(i).copied().unwrap_or(false) {
@@ -35,11 +89,6 @@ impl<const D: usize> FswSimulation<D> {
         }
         let plastic: f64 = heat.particles().source.iter().map(|q| q * vol).sum();
         self.extras.add_friction_sources(heat.particles_mut());
-        let ctx = self
-            .step
-            .contexts_at(&self.particles.position)
-            .map_err(|source| SimError::Step { time: t0, source })?
-            .laplacian;
         // The heat solver tallies the conduction into the tool at T^n (`set_tally`).
         let stats = heat
             .step(&ctx, dt, &mut self.temperature)

@@ -60,7 +60,7 @@ pub use error::SimError;
 pub use extras::HeatSplit;
 pub use kinematics::{lift, project, ToolKinematics};
 pub use loads::{EnergyTotals, ToolLoads};
-pub use physics::{default_regularisation, FswPhysics, FswPressureSource};
+pub use physics::{default_regularisation, FswPhysics, FswPressureSource, PlasticHeatSource};
 pub use report::{FswStageSeconds, FswStepReport};
 pub use state::{NonFiniteValue, SimulationState};
 pub use surface::{Disc, SurfaceDistance};
@@ -126,6 +126,12 @@ pub struct FswSimulation<const D: usize> {
     epsdot: Vec<f64>,
     grad: Vec<SMatrix<f64, D, D>>,
     share: Vec<f64>,
+    /// [`PlasticHeatSource::Normalised`]: the pair dissipation density (W/m^3) of the step's
+    /// prediction `u*` under the updated viscosity, the fixed flags and `u*` it was computed
+    /// with, kept between steps.
+    pair_heat: Vec<f64>,
+    fixed: Vec<bool>,
+    u_star: Vec<SVector<f64, D>>,
     /// The per-particle rows of the stress-based tool loads, kept between steps.
     load_rows: Vec<ToolLoads>,
     heat: Option<HeatSolver>,
@@ -287,6 +293,9 @@ impl<const D: usize> FswSimulation<D> {
             epsdot: vec![0.0; n],
             grad: vec![SMatrix::zeros(); n],
             share: vec![0.0; n],
+            pair_heat: Vec::new(),
+            fixed: Vec::new(),
+            u_star: Vec::new(),
             load_rows: Vec::new(),
             heat,
             surface,

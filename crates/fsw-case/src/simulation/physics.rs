@@ -56,6 +56,44 @@ impl PressureSource for FswPressureSource {
     }
 }
 
+/// Where the plastic heat of an FSW run comes from (docs/fsw.md, "Energy closure and
+/// resolution"). In a scene file: `plastic_heat_source = "continuum"` or `"normalised"`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PlasticHeatSource {
+    /// The paper's source (eq. 10), `Q_i = beta 3 eta_i epsdot_i^2` (W/m^3) from the corrected
+    /// strain rate of `u^{k+1}`: all of it in workpiece particles, half of it in tool and edge
+    /// particles within `1.5 l0` of the workpiece. The kernel smooths the strain rate of the
+    /// thin shear layer, so at `l0 = 0.5 mm` the source sums to only 0.81 to 0.84 of the tool's
+    /// power (0.89 at 0.35 mm, 0.94 at 0.25 mm). The default.
+    #[default]
+    Continuum,
+    /// The paper's distribution scaled each step so that its total is `beta` times the pair
+    /// dissipation of the same state: `Q_i = beta 3 eta_i epsdot_i^2 (sum_j q_j / sum_j s_j
+    /// 3 eta_j epsdot_j^2)`, with `s_j` the shares of [`Continuum`](Self::Continuum) and `q_j`
+    /// the dissipation density of the step's prediction `u*` by the viscous term's own pair
+    /// forces ([`mps_solvers::pair_dissipation_density`]) under the viscosity updated after
+    /// the step (with the viscosity the prediction used, the first step from rest, solved at
+    /// the cap of the cold metal's viscosity, would count 29 J of dissipation in 0.1 ms on the
+    /// quick scene). Where the heat goes follows the strain rate (a rigid rotation heats
+    /// nothing); how much follows what the momentum equation dissipates, which is within 3 %
+    /// of `omega M` on the quick scene at `l0` = 0.5 and 0.35 mm (docs/fsw.md). Costs one more
+    /// pass over the pairs per step.
+    Normalised,
+}
+
+impl PlasticHeatSource {
+    /// A one-line description for run summaries.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Self::Continuum => "continuum beta 3 eta epsdot^2 (the paper's)",
+            Self::Normalised => {
+                "continuum distribution, total beta times the viscous pair dissipation (normalised)"
+            }
+        }
+    }
+}
+
 /// Physics switches and numerical parameters of an FSW run (SI units).
 ///
 /// The `[physics]` table of a scene file deserialises into this type directly: every key is
@@ -152,6 +190,9 @@ pub struct FswPhysics {
     /// `surface = { beta = 0.97, secondary = { kind = "asymmetry", threshold = 0.15 } }` (or
     /// `{ kind = "neighbor_count", ratio = 0.85 }`, or `{ kind = "none" }`).
     pub surface: SurfaceDetection,
+    /// Source of the plastic heat. Default: the paper's continuum `beta 3 eta epsdot^2`
+    /// ([`PlasticHeatSource`]).
+    pub plastic_heat_source: PlasticHeatSource,
 }
 
 /// The FSW scenes' default regularisation, chosen from the quick-scene comparison in
@@ -181,6 +222,7 @@ impl Default for FswPhysics {
             gravity: 9.81,
             regularisation: default_regularisation(),
             surface: SurfaceDetection::default(),
+            plastic_heat_source: PlasticHeatSource::Continuum,
         }
     }
 }

@@ -186,11 +186,11 @@ impl ImplicitViscosity {
 
 /// The viscous stencil: `d_i = rho_i / dt`, `c_ij = theta (2d/(lambda n0)) eta_ij w_ij`.
 pub(super) struct ViscousRows<'a, const D: usize, W: WeightFunction> {
-    ctx: &'a OperatorContext<'a, D, W>,
-    eta: &'a [f64],
-    rho: &'a [f64],
-    dt: f64,
-    factor: f64,
+    pub(super) ctx: &'a OperatorContext<'a, D, W>,
+    pub(super) eta: &'a [f64],
+    pub(super) rho: &'a [f64],
+    pub(super) dt: f64,
+    pub(super) factor: f64,
 }
 
 impl<const D: usize, W: WeightFunction> StencilRows for ViscousRows<'_, D, W> {

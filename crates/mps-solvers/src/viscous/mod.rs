@@ -79,6 +79,7 @@ pub use form::{ViscousForm, ViscousWarmStart};
 pub use images::PeriodicImages;
 use images::{is_active, resolve};
 pub use implicit::{ImplicitViscosity, DEFAULT_VISCOUS_TOLERANCE};
+pub use pairs::pair_dissipation_density;
 
 use crate::error::{check_len, StepError};
 use crate::linear::partition::ROWS_PER_SLAB;

@@ -1,6 +1,8 @@
 //! The pair forces of an implicit viscous prediction at its solution `u*`: the energy audit
-//! (pair dissipation, walls' power) and the forces of recorded wall particles.
+//! (pair dissipation, walls' power), its per-particle dissipation density and the forces of
+//! recorded wall particles.
 
+use super::check_viscosity;
 use super::images::{is_active, resolve};
 use super::implicit::ViscousRows;
 use super::{PeriodicImages, ViscousForm};
@@ -77,6 +79,34 @@ impl<const D: usize, W: WeightFunction> PredictionPairs<'_, D, W> {
             .fold((0.0, 0.0), |(a, b), e| (a + e[0], b + e[1]))
     }
 
+    /// The dissipation density of the pair forces at `u*` per particle (W/m^3, one per particle
+    /// into `out`): a pair of free particles splits its `c_ij proj_ij(u*_j - u*_i) .
+    /// (u*_j - u*_i)` equally, a pair with a prescribed (wall, tool) particle gives all of it to
+    /// the free one; prescribed particles and periodic images hold none. The field sums to
+    /// [`ViscousStats::pair_dissipation`]. One task per particle over its own row, so the
+    /// result does not depend on the thread count.
+    pub(super) fn dissipation_density(&self, out: &mut Vec<f64>) {
+        let n = self.ctx.len();
+        let (images, fixed, u) = (self.images, self.fixed, self.u);
+        out.clear();
+        resize_with_headroom(out, n, 0.0);
+        out.par_iter_mut().enumerate().for_each(|(i, q)| {
+            if !is_active(images, fixed, i) {
+                *q = 0.0;
+                return;
+            }
+            *q = self.pairs(i).fold(0.0, |acc, (j, r)| {
+                let src = resolve(images, fixed, j);
+                let share = if is_active(images, fixed, src) {
+                    0.5
+                } else {
+                    1.0
+                };
+                acc + share * self.force_on(i, j, src, r).dot(&(u[src] - u[i]))
+            });
+        });
+    }
+
     /// The force densities (N/m^3, `D` per particle into `out`) that each fixed particle `j`
     /// with `tally[j]` exerted on its free neighbours: one task per particle over its own row
     /// (no scatter, so the result does not depend on the thread count).
@@ -100,4 +130,68 @@ impl<const D: usize, W: WeightFunction> PredictionPairs<'_, D, W> {
         });
         Ok(())
     }
+}
+
+/// The viscous dissipation density (W/m^3, one per particle into `out`) of the velocity field
+/// `u` under the viscosity `eta` (Pa s) by the pair terms of the viscous `form` on `ctx`:
+///
+/// ```text
+/// q_i = sum_j s_ij c_ij proj_ij(u_j - u_i) . (u_j - u_i),   c_ij = k (2d / (lambda n0)) eta_ij w_ij
+/// ```
+///
+/// over the pairs inside `r_e` of each particle that is not `fixed`, with `s_ij = 1/2` for a
+/// free `j` (a pair's dissipation shared by its two particles) and 1 for a fixed one (a wall or
+/// tool particle does no plastic work, so the contact pair's dissipation is the free
+/// particle's); 0 on fixed particles. `eta_ij` is the harmonic mean, `k` and `proj` those of
+/// the form ([`ViscousForm::coefficient_factor`], [`ViscousForm::pair_projection`]). For the
+/// `u*` and viscosity of an implicit prediction, `sum_i q_i` is that prediction's
+/// [`ViscousStats::pair_dissipation`](super::ViscousStats::pair_dissipation): the discrete
+/// counterpart of `2 eta eps:eps`, the energy the momentum equation's viscous forces
+/// dissipate. With the MPS Laplacian the pair terms `|u_j - u_i|^2` also count a rigid
+/// rotation (`omega^2 |r_ij|^2`; the sum over a domain is right, the distribution is not);
+/// the central-force form sees only the stretching of each pair. One task per particle over
+/// its own row (deterministic for any thread count). A context without stored pair distances
+/// is filtered into a temporary list.
+///
+/// # Errors
+/// [`StepError::LengthMismatch`] for `eta`, `fixed` or `u` not of the context's length;
+/// [`StepError::InvalidInput`] for a viscosity that is not finite and `>= 0`.
+pub fn pair_dissipation_density<const D: usize, W: WeightFunction>(
+    ctx: &OperatorContext<'_, D, W>,
+    form: ViscousForm,
+    eta: &[f64],
+    fixed: &[bool],
+    u: &[SVector<f64, D>],
+    out: &mut Vec<f64>,
+) -> Result<(), StepError> {
+    let n = ctx.len();
+    crate::error::check_len("fixed flags", n, fixed.len())?;
+    crate::error::check_len("velocity", n, u.len())?;
+    check_viscosity(n, eta)?;
+    let mut filtered = mps_kernels::NeighborList::default();
+    let list = if ctx.uses_stored_distances() {
+        ctx.list()
+    } else {
+        mps_kernels::filter_within(ctx.list(), ctx.positions(), ctx.r_e(), &mut filtered);
+        &filtered
+    };
+    let rows = ViscousRows {
+        ctx,
+        eta,
+        rho: &[],
+        dt: 1.0,
+        factor: form.coefficient_factor(D) * 2.0 * D as f64 / (ctx.lambda() * ctx.n0()),
+    };
+    PredictionPairs {
+        images: None,
+        form,
+        theta: 1.0,
+        ctx,
+        list,
+        rows: &rows,
+        fixed,
+        u,
+    }
+    .dissipation_density(out);
+    Ok(())
 }

@@ -163,17 +163,17 @@ fn crank_nicolson_option_is_more_accurate_in_time() {
     ));
 }
 
-/// A 2-D block of `nodes` particles at spacing `l0` with its neighbour list (`r_e = 2.1 l0`),
-/// lattice constants and a viscosity that grows 100-fold along x (1e-3 to 0.1 Pa s).
-fn graded_block(
-    nodes: [usize; 2],
-    l0: f64,
-) -> (
+/// Positions, neighbour list, lattice constants and viscosities of a 2-D block.
+type Block = (
     Vec<Vector2<f64>>,
     mps_kernels::NeighborList,
     mps_kernels::LatticeConstants,
     Vec<f64>,
-) {
+);
+
+/// A 2-D block of `nodes` particles at spacing `l0` with its neighbour list (`r_e = 2.1 l0`),
+/// lattice constants and a viscosity that grows 100-fold along x (1e-3 to 0.1 Pa s).
+fn graded_block(nodes: [usize; 2], l0: f64) -> Block {
     use mps_kernels::{regular_lattice, InverseDistance, LatticeConstants, NeighborSearch};
     let re = 2.1 * l0;
     let pos = regular_lattice::<2>(nodes, l0, Vector2::zeros()).expect("lattice");
@@ -187,6 +187,18 @@ fn graded_block(
         .map(|p| 1e-3 * 100f64.powf(p.x / 15e-3))
         .collect();
     (pos, list, consts, eta)
+}
+
+/// [`graded_block`] of 16 x 14 nodes whose two bottom and two top rows are walls (the fixed
+/// flags returned last).
+fn walled_graded_block(l0: f64) -> (Block, Vec<bool>) {
+    let block = graded_block([16, 14], l0);
+    let fixed = block
+        .0
+        .iter()
+        .map(|p| p.y < 1.5 * l0 || p.y > 11.5 * l0)
+        .collect();
+    (block, fixed)
 }
 
 /// The central-force form conserves angular momentum, the MPS Laplacian does not; both conserve
@@ -263,15 +275,11 @@ fn energy_audit_closes_the_implicit_steps_energy_balance() {
     use mps_kernels::{InverseDistance, OperatorContext};
     use mps_solvers::linear::SolverSettings;
     let l0 = 1e-3;
-    let (pos, list, consts, eta) = graded_block([16, 14], l0);
+    let ((pos, list, consts, eta), fixed) = walled_graded_block(l0);
     let ctx = OperatorContext::new(&pos, &list, InverseDistance, 2.1 * l0, consts).expect("ctx");
     let n = pos.len();
     let rho = vec![RHO; n];
-    // The two bottom and the two top rows are walls, the bottom ones sliding along x.
-    let fixed: Vec<bool> = pos
-        .iter()
-        .map(|p| p.y < 1.5 * l0 || p.y > 11.5 * l0)
-        .collect();
+    // The bottom walls slide along x.
     let u0: Vec<Vector2<f64>> = pos
         .iter()
         .zip(&fixed)
@@ -318,6 +326,69 @@ fn energy_audit_closes_the_implicit_steps_energy_balance() {
             (d_ke + damping - work).abs() <= 1e-8 * scale,
             "{form:?}: KE change {d_ke:e} + damping {damping:e} against the pair work {work:e}"
         );
+    }
+}
+
+/// The per-particle dissipation density of a prediction's `u*` sums to the audit's pair
+/// dissipation, holds nothing on wall particles, and is zero for a rigid rotation with the
+/// central-force form only: the MPS Laplacian's pair terms `|u_j - u_i|^2` see the rotation
+/// (`omega^2 r_ij^2`), the central-force form's `((u_j - u_i) . e_ij)^2` does not.
+#[test]
+fn dissipation_density_sums_to_the_pair_dissipation_and_ignores_rotation_when_central() {
+    use mps_kernels::{InverseDistance, OperatorContext};
+    let l0 = 1e-3;
+    let ((pos, list, consts, eta), fixed) = walled_graded_block(l0);
+    let ctx = OperatorContext::new(&pos, &list, InverseDistance, 2.1 * l0, consts).expect("ctx");
+    let rho = vec![RHO; pos.len()];
+    let centre = Vector2::new(8.0 * l0, 6.5 * l0);
+    let omega = 3.0; // rad/s
+    let rotation = |p: &Vector2<f64>| Vector2::new(-(p.y - centre.y), p.x - centre.x) * omega;
+    let swirl = |p: &Vector2<f64>| {
+        let (x, y) = (p.x / l0, p.y / l0);
+        Vector2::new((0.7 * y).sin(), (0.5 * x).cos() * y.sin()) * 1e-3
+    };
+    // dt large against l0^2 / nu: u* is the steady state the walls impose, which for walls
+    // turning rigidly is the rigid rotation itself.
+    let dt = 1e3;
+    for form in [ViscousForm::Laplacian, ViscousForm::CentralForce] {
+        for (name, field) in [
+            ("swirl", &swirl as &dyn Fn(&Vector2<f64>) -> Vector2<f64>),
+            ("rotation", &rotation),
+        ] {
+            let mut im = ImplicitViscosity::new(eta.clone())
+                .with_form(form)
+                .with_solver(SolverKind::Direct);
+            im.energy_audit = true;
+            let mut u: Vec<Vector2<f64>> = pos.iter().map(field).collect();
+            let s = im
+                .predict(&ctx, &rho, &fixed, Vector2::zeros(), dt, &mut u)
+                .expect("implicit");
+            let mut q = Vec::new();
+            pair_dissipation_density(&ctx, form, &eta, &fixed, &u, &mut q).expect("field");
+            assert_eq!(q.len(), pos.len());
+            assert!(q
+                .iter()
+                .zip(&fixed)
+                .all(|(&v, &f)| v >= 0.0 && (!f || v == 0.0)));
+            let total: f64 = q.iter().sum();
+            assert!(
+                (total - s.pair_dissipation).abs() <= 1e-12 * s.pair_dissipation.max(1e-300),
+                "{form:?} {name}: field {total:e} against the audit {:e}",
+                s.pair_dissipation
+            );
+            // The scale of a pair term for this rotation: c |omega r|^2 with r ~ l0.
+            let scale = eta.iter().copied().fold(0.0, f64::max) * omega * omega * 1e1;
+            let largest = q.iter().copied().fold(0.0, f64::max);
+            match (form, name) {
+                (ViscousForm::CentralForce, "rotation") => {
+                    assert!(largest <= 1e-9 * scale, "central force sees {largest:e}")
+                }
+                (ViscousForm::Laplacian, "rotation") => {
+                    assert!(largest > 1e-3 * scale, "Laplacian rotation {largest:e}")
+                }
+                _ => assert!(total > 0.0, "{form:?} {name}: {total:e}"),
+            }
+        }
     }
 }
 
