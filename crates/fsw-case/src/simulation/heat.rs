@@ -1,9 +1,55 @@
 //! The heat step of the coupled FSW step: plastic heat sources, convection flags and conduction (tool and workpiece).
 
 use super::{FswSimulation, PlasticHeatSource, SimError};
+use mps_kernels::{OperatorContext, WeightFunction};
 use mps_solvers::heat::HeatStats;
-use mps_solvers::ParticleKind;
+use mps_solvers::{ParticleKind, StepError, ViscousForm};
 use nalgebra::SVector;
+
+/// The buffers of [`PlasticHeatSource::Normalised`], kept between steps.
+#[derive(Debug, Default)]
+pub(super) struct PairHeat<const D: usize> {
+    /// The prescribed particles of the viscous solve.
+    fixed: Vec<bool>,
+    /// The step's prediction `u*` (m/s).
+    u_star: Vec<SVector<f64, D>>,
+    /// Its pair dissipation density (W/m^3).
+    density: Vec<f64>,
+}
+
+impl<const D: usize> PairHeat<D> {
+    /// `sum_i q_i` (W/m^3 summed over the particles, in particle order): the pair dissipation
+    /// density ([`mps_solvers::pair_dissipation_density`]) of the prediction `u*`
+    /// (`prediction`, `D` values per particle) under the viscosity `eta` on `ctx`. `u*`, not
+    /// the corrected `u^{k+1}`, whose pressure correction adds particle-scale roughness (26 %
+    /// more than `omega M` in the plan view).
+    fn total<W: WeightFunction>(
+        &mut self,
+        ctx: &OperatorContext<'_, D, W>,
+        form: ViscousForm,
+        eta: &[f64],
+        kind: &[ParticleKind],
+        prediction: &[f64],
+    ) -> Result<f64, StepError> {
+        self.fixed.clear();
+        self.fixed.extend(kind.iter().map(|k| k.is_fixed()));
+        self.u_star.clear();
+        self.u_star.extend(
+            prediction
+                .chunks_exact(D)
+                .map(SVector::<f64, D>::from_column_slice),
+        );
+        mps_solvers::pair_dissipation_density(
+            ctx,
+            form,
+            eta,
+            &self.fixed,
+            &self.u_star,
+            &mut self.density,
+        )?;
+        Ok(self.density.iter().sum())
+    }
+}
 
 impl<const D: usize> FswSimulation<D> {
     /// Heat step at the current positions: sources ([`PlasticHeatSource`]), convection flags,
@@ -24,34 +70,19 @@ impl<const D: usize> FswSimulation<D> {
             .contexts_at(&self.particles.position)
             .map_err(step_err)?
             .laplacian;
-        if self.physics.plastic_heat_source == PlasticHeatSource::Normalised {
-            self.fixed.clear();
-            self.fixed.extend(
-                self.particles
-                    .kind
-                    .iter()
-                    .map(|k| *k != ParticleKind::Fluid),
-            );
-            // u* of the step's prediction (the corrected u^{k+1} carries the pressure
-            // correction's particle-scale roughness, 28 % more pair dissipation in the plan view).
-            self.u_star.clear();
-            self.u_star.extend(
-                self.step
-                    .viscous
-                    .last_prediction()
-                    .chunks_exact(D)
-                    .map(SVector::<f64, D>::from_column_slice),
-            );
-            mps_solvers::pair_dissipation_density(
-                &ctx,
-                self.physics.viscous_form,
-                &self.step.viscous.eta,
-                &self.fixed,
-                &self.u_star,
-                &mut self.pair_heat,
-            )
-            .map_err(step_err)?;
-        }
+        let pair_total = match self.physics.plastic_heat_source {
+            PlasticHeatSource::Continuum => 0.0,
+            PlasticHeatSource::Normalised => self
+                .pair_heat
+                .total(
+                    &ctx,
+                    self.physics.viscous_form,
+                    &self.step.viscous.eta,
+                    &self.particles.kind,
+                    self.step.viscous.last_prediction(),
+                )
+                .map_err(step_err)?,
+        };
         let Some(heat) = self.heat.as_mut() else {
             return Ok((None, 0.0, 0.0, 0.0));
         };
@@ -68,7 +99,7 @@ impl<const D: usize> FswSimulation<D> {
                 PlasticHeatSource::Continuum => 1.0,
                 PlasticHeatSource::Normalised => {
                     let paper: f64 = (0..kind.len()).map(continuum).sum();
-                    let pairs = gen.beta() * self.pair_heat.iter().sum::<f64>();
+                    let pairs = gen.beta() * pair_total;
                     if paper > 0.0 {
                         pairs / paper
                     } else {

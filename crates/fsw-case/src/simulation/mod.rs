@@ -126,12 +126,8 @@ pub struct FswSimulation<const D: usize> {
     epsdot: Vec<f64>,
     grad: Vec<SMatrix<f64, D, D>>,
     share: Vec<f64>,
-    /// [`PlasticHeatSource::Normalised`]: the pair dissipation density (W/m^3) of the step's
-    /// prediction `u*` under the updated viscosity, the fixed flags and `u*` it was computed
-    /// with, kept between steps.
-    pair_heat: Vec<f64>,
-    fixed: Vec<bool>,
-    u_star: Vec<SVector<f64, D>>,
+    /// The buffers of [`PlasticHeatSource::Normalised`].
+    pair_heat: heat::PairHeat<D>,
     /// The per-particle rows of the stress-based tool loads, kept between steps.
     load_rows: Vec<ToolLoads>,
     heat: Option<HeatSolver>,
@@ -293,9 +289,7 @@ impl<const D: usize> FswSimulation<D> {
             epsdot: vec![0.0; n],
             grad: vec![SMatrix::zeros(); n],
             share: vec![0.0; n],
-            pair_heat: Vec::new(),
-            fixed: Vec::new(),
-            u_star: Vec::new(),
+            pair_heat: heat::PairHeat::default(),
             load_rows: Vec::new(),
             heat,
             surface,
