@@ -61,9 +61,9 @@ impl<const D: usize> FswSimulation<D> {
         dt: f64,
     ) -> Result<(Option<HeatStats>, f64, f64, f64), SimError> {
         let heat_err = |source| SimError::Heat { time: t0, source };
-        if self.heat.is_none() {
+        let Some(heat) = self.heat.as_mut() else {
             return Ok((None, 0.0, 0.0, 0.0));
-        }
+        };
         let step_err = |source| SimError::Step { time: t0, source };
         let ctx = self
             .step
@@ -82,9 +82,6 @@ impl<const D: usize> FswSimulation<D> {
                     self.step.viscous.last_prediction(),
                 )
                 .map_err(step_err)?,
-        };
-        let Some(heat) = self.heat.as_mut() else {
-            return Ok((None, 0.0, 0.0, 0.0));
         };
         let vol = self.l0.powi(D as i32);
         let kind = &self.particles.kind;
