@@ -65,7 +65,8 @@ pub enum PlasticHeatSource {
     /// strain rate of `u^{k+1}`: all of it in workpiece particles, half of it in tool and edge
     /// particles within `1.5 l0` of the workpiece. The kernel smooths the strain rate of the
     /// thin shear layer, so at `l0 = 0.5 mm` the source sums to only 0.81 to 0.84 of the tool's
-    /// power (0.89 at 0.35 mm, 0.94 at 0.25 mm). The default.
+    /// power (0.89 at 0.35 mm, 0.94 at 0.25 mm); the tool's power is itself too high there,
+    /// and this source is the nearer to the resolved heat. The default.
     #[default]
     Continuum,
     /// The paper's distribution scaled each step so that its total is `beta` times the pair
@@ -77,8 +78,11 @@ pub enum PlasticHeatSource {
     /// the cap of the cold metal's viscosity, would count 29 J of dissipation in 0.1 ms on the
     /// quick scene). Where the heat goes follows the strain rate (a rigid rotation heats
     /// nothing); how much follows what the momentum equation dissipates, which is within 3 %
-    /// of `omega M` on the quick scene at `l0` = 0.5 and 0.35 mm (docs/fsw.md). Costs one more
-    /// pass over the pairs per step.
+    /// of `omega M` on the quick scene at `l0` = 0.5 and 0.35 mm (docs/fsw.md). An
+    /// energy-bookkeeping choice, not a more accurate heat at coarse resolution: at
+    /// `l0 = 0.5 mm` the discrete flow is too stiff, and its dissipation lies about 30 % above
+    /// the resolved one, where the paper's source lies about 10 % above it (docs/fsw.md). Costs
+    /// one more pass over the pairs per step.
     Normalised,
 }
 
