@@ -80,9 +80,9 @@ pub enum PlasticHeatSource {
     /// nothing); how much follows what the momentum equation dissipates, which is within 3 %
     /// of `omega M` on the quick scene at `l0` = 0.5 and 0.35 mm (docs/fsw.md). An
     /// energy-bookkeeping choice, not a more accurate heat at coarse resolution: at
-    /// `l0 = 0.5 mm` the discrete flow is too stiff, and its dissipation lies about 30 % above
-    /// the resolved one, where the paper's source lies about 10 % above it (docs/fsw.md). Costs
-    /// one more pass over the pairs per step.
+    /// `l0 = 0.5 mm` the discrete flow is too stiff: its dissipation lies 20 to 28 % above the
+    /// resolved one at 0.1 s of welding, where the paper's source lies within 5 % of it
+    /// (docs/fsw.md, three spacings). Costs one more pass over the pairs per step.
     Normalised,
 }
 
