@@ -115,6 +115,19 @@ impl<'a, const D: usize, W: WeightFunction> OperatorContext<'a, D, W> {
         self.current
     }
 
+    /// The pairs within `r_e` with their distances at the context's positions: the context's
+    /// own list when it stores them ([`uses_stored_distances`](Self::uses_stored_distances)),
+    /// else `scratch`, filled by [`filter_within`](crate::filter_within) (its storage reused).
+    /// For the passes that read the list's rows directly (matrix assembly).
+    pub fn pairs_within<'s>(&'s self, scratch: &'s mut NeighborList) -> &'s NeighborList {
+        if self.current {
+            self.list
+        } else {
+            crate::filter_within(self.list, self.positions, self.r_e, scratch);
+            scratch
+        }
+    }
+
     /// Number of particles.
     pub fn len(&self) -> usize {
         self.positions.len()

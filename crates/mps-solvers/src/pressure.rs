@@ -31,7 +31,7 @@ use crate::linear::{
 };
 use crate::particles::ParticleKind;
 use mps_kernels::pieces::resize_with_headroom;
-use mps_kernels::{filter_within, NeighborList, OperatorContext, WeightFunction};
+use mps_kernels::{NeighborList, OperatorContext, WeightFunction};
 use std::time::Instant;
 
 /// Data a [`PressureSource`] may use, per particle, at the predicted positions `r*`.
@@ -334,12 +334,7 @@ impl PressureSystem {
             });
         }
         // Pairs with their current distances (the step passes such a list; otherwise filter).
-        let list = if ctx.uses_stored_distances() {
-            ctx.list()
-        } else {
-            filter_within(ctx.list(), ctx.positions(), ctx.r_e(), &mut self.current);
-            &self.current
-        };
+        let list = ctx.pairs_within(&mut self.current);
         let r_e = ctx.r_e();
         let indices = list.indices();
         let distances = list.distances();

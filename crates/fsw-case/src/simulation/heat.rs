@@ -70,49 +70,41 @@ impl<const D: usize> FswSimulation<D> {
             .contexts_at(&self.particles.position)
             .map_err(step_err)?
             .laplacian;
-        let pair_total = match self.physics.plastic_heat_source {
-            PlasticHeatSource::Continuum => 0.0,
-            PlasticHeatSource::Normalised => self
-                .pair_heat
-                .total(
-                    &ctx,
-                    self.physics.viscous_form,
-                    &self.step.viscous.eta,
-                    &self.particles.kind,
-                    self.step.viscous.last_prediction(),
-                )
-                .map_err(step_err)?,
-        };
         let vol = self.l0.powi(D as i32);
         let kind = &self.particles.kind;
+        let n = kind.len();
         let surface = self.step.surface();
         {
             let th = heat.particles_mut();
             let gen = &self.materials.heat_generation;
             let eta = &self.step.viscous.eta;
-            let continuum =
-                |i: usize| self.share[i] * gen.rate_from_viscosity(eta[i], self.epsdot[i]);
-            let scale = match self.physics.plastic_heat_source {
-                PlasticHeatSource::Continuum => 1.0,
-                PlasticHeatSource::Normalised => {
-                    let paper: f64 = (0..kind.len()).map(continuum).sum();
-                    let pairs = gen.beta() * pair_total;
-                    if paper > 0.0 {
-                        pairs / paper
-                    } else {
-                        1.0
-                    }
-                }
-            };
-            for i in 0..kind.len() {
-                th.source[i] = scale * continuum(i);
-                th.convection[i] = if self.bottom[i] {
+            let rows = th.source[..n].iter_mut().zip(&mut th.convection[..n]);
+            for (i, (q, h)) in rows.enumerate() {
+                *q = self.share[i] * gen.rate_from_viscosity(eta[i], self.epsdot[i]);
+                *h = if self.bottom[i] {
                     self.physics.backing_h
                 } else if surface.get(i).copied().unwrap_or(false) {
                     self.physics.air_h
                 } else {
                     0.0
                 };
+            }
+            if self.physics.plastic_heat_source == PlasticHeatSource::Normalised {
+                let pairs = self
+                    .pair_heat
+                    .total(
+                        &ctx,
+                        self.physics.viscous_form,
+                        eta,
+                        kind,
+                        self.step.viscous.last_prediction(),
+                    )
+                    .map_err(step_err)?;
+                let paper: f64 = th.source[..n].iter().sum();
+                if paper > 0.0 {
+                    let scale = gen.beta() * pairs / paper;
+                    th.source[..n].iter_mut().for_each(|q| *q *= scale);
+                }
             }
         }
         let plastic: f64 = heat.particles().source.iter().map(|q| q * vol).sum();

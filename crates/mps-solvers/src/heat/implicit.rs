@@ -4,7 +4,7 @@
 use super::rows::HeatRows;
 use super::{HeatError, HeatSolver, ThermalParticles};
 use crate::linear::{assemble_stencil, KnownValues, UnknownMap};
-use mps_kernels::{filter_within, NeighborList, OperatorContext, WeightFunction};
+use mps_kernels::{NeighborList, OperatorContext, WeightFunction};
 
 /// What the implicit matrix of a step depends on, kept to detect a step that can reuse it.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -105,12 +105,7 @@ impl HeatSolver {
         };
         // Pairs with their current distances (filtered here when the context recomputes them).
         let mut filtered = NeighborList::default();
-        let list = if ctx.uses_stored_distances() {
-            ctx.list()
-        } else {
-            filter_within(ctx.list(), ctx.positions(), ctx.r_e(), &mut filtered);
-            &filtered
-        };
+        let list = ctx.pairs_within(&mut filtered);
         self.zeros.clear();
         self.zeros.resize(n, 0.0);
         let known = KnownValues {

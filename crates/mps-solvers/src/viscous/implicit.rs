@@ -184,13 +184,37 @@ impl ImplicitViscosity {
     }
 }
 
-/// The viscous stencil: `d_i = rho_i / dt`, `c_ij = theta (2d/(lambda n0)) eta_ij w_ij`.
+/// The viscous stencil: `d_i = rho_i / dt`, `c_ij = theta k (2d/(lambda n0)) eta_ij w_ij`
+/// (`k` the form's [`coefficient_factor`](ViscousForm::coefficient_factor)).
 pub(super) struct ViscousRows<'a, const D: usize, W: WeightFunction> {
-    pub(super) ctx: &'a OperatorContext<'a, D, W>,
-    pub(super) eta: &'a [f64],
-    pub(super) rho: &'a [f64],
-    pub(super) dt: f64,
-    pub(super) factor: f64,
+    ctx: &'a OperatorContext<'a, D, W>,
+    eta: &'a [f64],
+    rho: &'a [f64],
+    dt: f64,
+    factor: f64,
+}
+
+impl<'a, const D: usize, W: WeightFunction> ViscousRows<'a, D, W> {
+    /// The stencil of `form` on `ctx` with viscosity `eta`, density `rho`, step `dt` and
+    /// time-weighting `theta`.
+    pub(super) fn new(
+        ctx: &'a OperatorContext<'a, D, W>,
+        eta: &'a [f64],
+        rho: &'a [f64],
+        dt: f64,
+        theta: f64,
+        form: ViscousForm,
+    ) -> Self {
+        let factor =
+            theta * form.coefficient_factor(D) * 2.0 * D as f64 / (ctx.lambda() * ctx.n0());
+        Self {
+            ctx,
+            eta,
+            rho,
+            dt,
+            factor,
+        }
+    }
 }
 
 impl<const D: usize, W: WeightFunction> StencilRows for ViscousRows<'_, D, W> {
@@ -252,12 +276,7 @@ impl<const D: usize> ViscousTerm<D> for ImplicitViscosity {
         }
         let active = |i: usize| is_active(images, fixed, i);
         // Pairs with their current distances (the step passes such a list; otherwise filter).
-        let list = if ctx.uses_stored_distances() {
-            ctx.list()
-        } else {
-            filter_within(ctx.list(), ctx.positions(), ctx.r_e(), &mut self.current);
-            &self.current
-        };
+        let list = ctx.pairs_within(&mut self.current);
         // A fresh numbering (slabs at the current positions) with each preconditioner set-up;
         // between set-ups the numbering of the last one, which its factor was made for.
         let reuse = self.reuse.take(&self.map, n, active);
@@ -285,14 +304,7 @@ impl<const D: usize> ViscousTerm<D> for ImplicitViscosity {
         // Rows of the matrix per unknown: D coupled rows for the central form, one scalar row
         // (shared by the D components) for the Laplacian.
         let block = if central { D } else { 1 };
-        let form_factor = self.form.coefficient_factor(D);
-        let rows = ViscousRows {
-            ctx,
-            eta: &self.eta,
-            rho,
-            dt,
-            factor: theta * form_factor * 2.0 * D as f64 / (ctx.lambda() * ctx.n0()),
-        };
+        let rows = ViscousRows::new(ctx, &self.eta, rho, dt, theta, self.form);
         if central {
             assemble_central_stencil(
                 (map, Some(&self.columns)),

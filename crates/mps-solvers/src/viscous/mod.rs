@@ -89,8 +89,7 @@ use crate::linear::{
 };
 use crate::timestep::check_explicit_viscous;
 use mps_kernels::{
-    filter_within, harmonic_mean, LaplacianScheme, OperatorContext, VariableCoefficientLaplacian,
-    WeightFunction,
+    harmonic_mean, LaplacianScheme, OperatorContext, VariableCoefficientLaplacian, WeightFunction,
 };
 use nalgebra::SVector;
 use rayon::prelude::*;

@@ -169,19 +169,9 @@ pub fn pair_dissipation_density<const D: usize, W: WeightFunction>(
     crate::error::check_len("velocity", n, u.len())?;
     check_viscosity(n, eta)?;
     let mut filtered = mps_kernels::NeighborList::default();
-    let list = if ctx.uses_stored_distances() {
-        ctx.list()
-    } else {
-        mps_kernels::filter_within(ctx.list(), ctx.positions(), ctx.r_e(), &mut filtered);
-        &filtered
-    };
-    let rows = ViscousRows {
-        ctx,
-        eta,
-        rho: &[],
-        dt: 1.0,
-        factor: form.coefficient_factor(D) * 2.0 * D as f64 / (ctx.lambda() * ctx.n0()),
-    };
+    let list = ctx.pairs_within(&mut filtered);
+    // Only the pair coefficients are read: no density, unit step, theta 1.
+    let rows = ViscousRows::new(ctx, eta, &[], 1.0, 1.0, form);
     PredictionPairs {
         images: None,
         form,
