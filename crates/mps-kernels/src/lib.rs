@@ -70,7 +70,7 @@ pub use permutation::Permutation;
 pub use stencil::{Stencil, StencilRow};
 pub use vector_ops::{
     divergence, divergence_where, equivalent_strain_rate, equivalent_strain_rates, strain_rate,
-    velocity_gradient,
+    velocity_gradient, velocity_gradient_where,
 };
 pub use verlet::{filter_within, VerletNeighbors};
 pub use weight::{InverseDistance, Quadratic, WeightFunction, WendlandC2};

@@ -16,14 +16,31 @@ pub fn velocity_gradient<const D: usize, W: WeightFunction, S: GradientScheme<D>
     u: &[SVector<f64, D>],
     out: &mut [SMatrix<f64, D, D>],
 ) -> Result<()> {
-    check_len("vector field", ctx.len(), u.len())?;
-    check_len("velocity-gradient output", ctx.len(), out.len())?;
-    out.par_iter_mut()
-        .enumerate()
-        .for_each_init(Vec::new, |g, (i, o)| {
-            *o = scheme.vector_gradient_at(ctx, i, u, g)
-        });
-    Ok(())
+    velocity_gradient_where(ctx, scheme, u, |_| true, out)
+}
+
+/// [`velocity_gradient`] on the rows where `needed(i)` holds, the zero tensor on the others: for
+/// a caller that reads only some rows (the viscosity of a wall particle is read only by its
+/// pairs with the fluid).
+pub fn velocity_gradient_where<const D: usize, W, S, F>(
+    ctx: &OperatorContext<'_, D, W>,
+    scheme: &S,
+    u: &[SVector<f64, D>],
+    needed: F,
+    out: &mut [SMatrix<f64, D, D>],
+) -> Result<()>
+where
+    W: WeightFunction,
+    S: GradientScheme<D>,
+    F: Fn(usize) -> bool + Sync,
+{
+    rows_where(
+        ("velocity-gradient output", ctx.len(), u.len()),
+        needed,
+        SMatrix::zeros(),
+        out,
+        |i, g| scheme.vector_gradient_at(ctx, i, u, g),
+    )
 }
 
 /// Divergence `<div u>_i = sum_j (u_j - u_i) . g_ij` (1/s for a velocity in m/s), the trace of
@@ -52,16 +69,31 @@ where
     S: GradientScheme<D>,
     F: Fn(usize) -> bool + Sync,
 {
-    check_len("vector field", ctx.len(), u.len())?;
-    check_len("divergence output", ctx.len(), out.len())?;
+    rows_where(
+        ("divergence output", ctx.len(), u.len()),
+        needed,
+        0.0,
+        out,
+        |i, g| scheme.divergence_at(ctx, i, u, g),
+    )
+}
+
+/// `out[i] = row(i, scratch)` where `needed(i)`, `zero` elsewhere, one task per row with its
+/// own stencil scratch; `(what, n, n_u)` names the output and the lengths the context (`n`) and
+/// the vector field (`n_u`) have.
+fn rows_where<const D: usize, T: Copy + Send + Sync>(
+    (what, n, n_u): (&'static str, usize, usize),
+    needed: impl Fn(usize) -> bool + Sync,
+    zero: T,
+    out: &mut [T],
+    row: impl Fn(usize, &mut Vec<SVector<f64, D>>) -> T + Sync,
+) -> Result<()> {
+    check_len("vector field", n, n_u)?;
+    check_len(what, n, out.len())?;
     out.par_iter_mut()
         .enumerate()
         .for_each_init(Vec::new, |g, (i, o)| {
-            *o = if needed(i) {
-                scheme.divergence_at(ctx, i, u, g)
-            } else {
-                0.0
-            }
+            *o = if needed(i) { row(i, g) } else { zero }
         });
     Ok(())
 }

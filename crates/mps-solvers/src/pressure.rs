@@ -17,7 +17,8 @@
 //! ```
 //!
 //! Unknowns are the fluid and wall particles that are not on the free surface; free-surface
-//! particles are Dirichlet `P = 0` (moved to the right-hand side, no identity rows); dummy
+//! particles are Dirichlet `P = 0` (moved to the right-hand side; those kept in the numbering
+//! for a shared preconditioner, [`PressureSettings::reserve_ratio`], get a held row); dummy
 //! particles take no part at all (they only complete the number density). Without
 //! compressibility a cluster of unknowns that touches no surface particle would make the matrix
 //! singular (pressure defined up to a constant): such clusters are detected and set to `P = 0`,
@@ -196,6 +197,17 @@ pub struct PressureSettings {
     pub compressibility: f64,
     /// Set negative pressures to zero after the solve. Default `true`.
     pub clamp_negative: bool,
+    /// Free-surface particles kept in the numbering at a new preconditioner set-up, so that
+    /// the set-up can serve the following steps while particles join or leave the surface
+    /// ([`StepConfig::preconditioner_steps`](crate::StepConfig::preconditioner_steps) `> 1`):
+    /// the non-dummy surface particles whose number density is at least this ratio times `n0`
+    /// are numbered with a held row (`P = 0` exactly, see
+    /// [`assemble_stencil`](crate::linear::assemble_stencil)); a particle that leaves the
+    /// surface while not numbered forces a new set-up. `None`: only the unknowns are numbered,
+    /// and any change of the surface forces a new set-up. Default `Some(0.9)` (`beta = 0.97` is
+    /// the usual surface threshold). The solution does not depend on it beyond the solver
+    /// tolerance; only the iterations do.
+    pub reserve_ratio: Option<f64>,
 }
 
 impl Default for PressureSettings {
@@ -203,6 +215,7 @@ impl Default for PressureSettings {
         Self {
             compressibility: 0.0,
             clamp_negative: true,
+            reserve_ratio: Some(0.9),
         }
     }
 }
@@ -212,6 +225,9 @@ impl Default for PressureSettings {
 pub struct PressureStats {
     /// Number of unknowns of the system.
     pub unknowns: usize,
+    /// Surface particles numbered with a held row (`P = 0`) beside the unknowns, for a shared
+    /// preconditioner ([`PressureSettings::reserve_ratio`]).
+    pub held: usize,
     /// Number of free-surface (Dirichlet) particles.
     pub surface: usize,
     /// Unknown candidates set to `P = 0` because their cluster touches no surface particle.
@@ -243,6 +259,8 @@ pub struct PressureSystem {
     /// Settings.
     pub settings: PressureSettings,
     candidate: Vec<bool>,
+    numbered: Vec<bool>,
+    columns: Vec<u32>,
     reached: Vec<bool>,
     queue: Vec<usize>,
     known: Vec<f64>,
@@ -281,8 +299,9 @@ impl<const D: usize, W: WeightFunction> StencilRows for PressureRows<'_, D, W> {
 
 impl PressureSystem {
     /// Allows (`true`) or forbids the next solve (only) to keep the unknown numbering and
-    /// preconditioner of the last one when its unknowns are the same (a particle joining or leaving the free surface
-    /// forces a new set-up); see
+    /// preconditioner of the last one when that numbering holds every unknown (particles that
+    /// left the free surface are held at `P = 0`; one that joins the unknowns from outside the
+    /// numbering forces a new set-up, see [`PressureSettings::reserve_ratio`]); see
     /// [`StepConfig::preconditioner_steps`](crate::StepConfig::preconditioner_steps).
     pub fn allow_preconditioner_reuse(&mut self, allow: bool) {
         self.reuse.allow(allow);
@@ -332,6 +351,15 @@ impl PressureSystem {
                 value: format!("{alpha}"),
                 hint: "alpha_c must be finite and >= 0 (1/Pa)",
             });
+        }
+        if let Some(r) = self.settings.reserve_ratio {
+            if !(r.is_finite() && r > 0.0) {
+                return Err(StepError::InvalidParameter {
+                    name: "reserve_ratio",
+                    value: format!("{r}"),
+                    hint: "the reserve's number-density ratio must be finite and > 0 (0.9 is usual), or None",
+                });
+            }
         }
         // Pairs with their current distances (the step passes such a list; otherwise filter).
         let list = ctx.pairs_within(&mut self.current);
@@ -391,14 +419,33 @@ impl PressureSystem {
             }
         }
         let candidate = &self.candidate;
-        let reuse = self.reuse.take(&self.map, n, |i| candidate[i]);
+        let reuse = self.reuse.take_covering(&self.map, n, |i| candidate[i]);
         if !reuse {
+            // The unknowns and the reserve of surface particles that may join them.
+            let reserve = self.settings.reserve_ratio.map(|r| r * input.n0);
+            self.numbered.clear();
+            self.numbered.extend((0..n).map(|i| {
+                candidate[i]
+                    || reserve.is_some_and(|floor| {
+                        may_be_unknown(kind[i], false) && input.n_star[i] >= floor
+                    })
+            }));
+            let numbered = &self.numbered;
             let width = r_e * (1.0 + 1e-9);
             let partition = &mut self.partition;
-            partition.rebuild(ctx.positions(), |i| candidate[i], width, ROWS_PER_SLAB);
-            self.map.repartition(partition, |i| candidate[i])?;
+            partition.rebuild(ctx.positions(), |i| numbered[i], width, ROWS_PER_SLAB);
+            self.map.repartition(partition, |i| numbered[i])?;
         }
         let map = &self.map;
+        // Numbered particles that are not unknowns now are held at P = 0.
+        self.columns.clear();
+        self.columns
+            .extend(
+                map.unknown_table()
+                    .iter()
+                    .zip(candidate)
+                    .map(|(&u, &c)| if c { u } else { u32::MAX }),
+            );
         let rows = PressureRows {
             ctx,
             kind,
@@ -412,7 +459,7 @@ impl PressureSystem {
             components: 1,
         };
         assemble_stencil(
-            (map, None),
+            (map, Some(&self.columns)),
             (list, r_e),
             &rows,
             known,
@@ -420,11 +467,18 @@ impl PressureSystem {
             &mut self.rhs,
         )?;
         for (r, &p) in self.rhs.iter_mut().zip(map.particles()) {
-            *r -= source.source(p as usize, input);
+            if candidate[p as usize] {
+                *r -= source.source(p as usize, input);
+            }
         }
         self.x.clear();
         resize_with_headroom(&mut self.x, map.n_unknowns(), 0.0);
         map.gather(pressure, &mut self.x)?;
+        for (x, &p) in self.x.iter_mut().zip(map.particles()) {
+            if !candidate[p as usize] {
+                *x = 0.0;
+            }
+        }
         let assemble_seconds = t0.elapsed().as_secs_f64();
         let matrix = &self.matrix;
 
@@ -448,11 +502,23 @@ impl PressureSystem {
         let solve_seconds = t1.elapsed().as_secs_f64();
         pressure.iter_mut().for_each(|p| *p = 0.0);
         map.scatter(&self.x, pressure)?;
+        // Held rows solve to 0 within the tolerance; the Dirichlet value is exact.
+        let held = map
+            .particles()
+            .iter()
+            .filter(|&&p| !candidate[p as usize])
+            .count();
+        for (p, &c) in pressure.iter_mut().zip(candidate) {
+            if !c {
+                *p = 0.0;
+            }
+        }
         if self.settings.clamp_negative {
             pressure.iter_mut().for_each(|p| *p = p.max(0.0));
         }
         Ok(PressureStats {
-            unknowns: map.n_unknowns(),
+            unknowns: map.n_unknowns() - held,
+            held,
             surface: surface.iter().filter(|&&s| s).count(),
             isolated,
             iterations: stats.iterations,

@@ -374,6 +374,10 @@ where
         };
         let ctx_l = ctx.laplacian;
         self.pressure.settings = cfg.pressure;
+        if cfg.preconditioner_steps == 1 {
+            // No set-up is ever shared: a reserve of held rows would only cost.
+            self.pressure.settings.reserve_ratio = None;
+        }
         let pressure = self.pressure.solve(
             &ctx_l,
             &p.kind,

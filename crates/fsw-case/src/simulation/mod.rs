@@ -70,8 +70,8 @@ use crate::material::FswMaterials;
 use crate::motion::ToolMotion;
 use crate::scene::{JointSide, ParticleRole, Scene};
 use mps_kernels::{
-    equivalent_strain_rates, velocity_gradient, CorrectedGradient, InverseDistance, MinimumValue,
-    StandardGradient,
+    equivalent_strain_rates, velocity_gradient_where, CorrectedGradient, InverseDistance,
+    MinimumValue, StandardGradient,
 };
 use mps_solvers::heat::{HeatSettings, HeatSolver, ThermalParticles};
 use mps_solvers::linear::{make_solver, LinearSolver, SolverSettings};
@@ -399,13 +399,20 @@ impl<const D: usize> FswSimulation<D> {
     }
 
     /// Velocity gradient, equivalent strain rate and viscosity at the current state (one task
-    /// per particle).
+    /// per particle). The gradient is computed on the workpiece and on the fixed particles with
+    /// a workpiece neighbour; the viscosity of the others is read by no pair of the viscous
+    /// solve and their dissipation share is zero, so their gradient is left zero.
     fn update_viscosity(&mut self) -> Result<(), StepError> {
         let ctx = self.step.contexts_at(&self.particles.position)?.gradient;
-        velocity_gradient(
+        let kind = &self.particles.kind;
+        let list = ctx.list();
+        let fluid = |i: usize| kind[i] == ParticleKind::Fluid;
+        let needed = |i: usize| fluid(i) || list.neighbors(i).iter().any(|&j| fluid(j as usize));
+        velocity_gradient_where(
             &ctx,
             &CorrectedGradient,
             &self.particles.velocity,
+            needed,
             &mut self.grad,
         )?;
         equivalent_strain_rates(&self.grad, &mut self.epsdot)?;

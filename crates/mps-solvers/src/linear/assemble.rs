@@ -133,6 +133,11 @@ impl UnknownMap {
         self.to_unknown.len() == n && (0..n).all(|i| (self.to_unknown[i] != NONE) == active(i))
     }
 
+    /// Whether every particle `active` of `n` is an unknown (others may be too).
+    pub fn numbers_all(&self, n: usize, active: impl Fn(usize) -> bool) -> bool {
+        self.to_unknown.len() == n && (0..n).all(|i| !active(i) || self.to_unknown[i] != NONE)
+    }
+
     /// Every particle is an unknown.
     pub fn all(n_particles: usize) -> Result<Self, SolverError> {
         Self::from_fn(n_particles, |_| true)

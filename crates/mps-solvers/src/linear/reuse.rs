@@ -41,8 +41,27 @@ impl SetupReuse {
         n: usize,
         active: impl Fn(usize) -> bool,
     ) -> bool {
+        self.take_if(|| map.numbers_exactly(n, active))
+    }
+
+    /// [`take`](Self::take) for a caller that keeps a numbering while some of its particles
+    /// are held at known values (held rows of
+    /// [`assemble_stencil`](super::assemble_stencil)): every particle `active` of `n` must be
+    /// numbered, and the numbering may hold more. Withdraws the permission.
+    pub(crate) fn take_covering(
+        &mut self,
+        map: &UnknownMap,
+        n: usize,
+        active: impl Fn(usize) -> bool,
+    ) -> bool {
+        self.take_if(|| map.numbers_all(n, active))
+    }
+
+    /// The permission, a set-up, no slow solve on it, and `numbering_fits()`; withdraws the
+    /// permission.
+    fn take_if(&mut self, numbering_fits: impl FnOnce() -> bool) -> bool {
         let allowed = std::mem::take(&mut self.allowed);
-        allowed && self.ready && !self.slow && map.numbers_exactly(n, active)
+        allowed && self.ready && !self.slow && numbering_fits()
     }
 
     /// Marks the set-up as missing (before a new one, which may fail).

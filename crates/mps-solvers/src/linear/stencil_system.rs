@@ -107,6 +107,13 @@ where
 /// source's unknown. `known` holds `k` values per particle (entries of particles with a column
 /// are ignored).
 ///
+/// A particle that the map numbers but whose `columns` entry is `u32::MAX` gets a **held row**:
+/// `(d_i + sum_j c_ij) phi_i = (d_i + sum_j c_ij) phi_known_i`, its diagonal alone (scaled as
+/// its full row would be), so the solve returns its known value; the other rows treat it as
+/// known. A caller keeps one numbering (and the preconditioner made for it) while particles
+/// pass between unknown and known, as the pressure equation does when particles join or leave
+/// the free surface.
+///
 /// # Errors
 /// [`SolverError::DimensionMismatch`] for inconsistent lengths, [`SolverError::NonFinite`] for
 /// a non-finite diagonal, coefficient or known value (the first in row order).
@@ -144,7 +151,12 @@ pub fn assemble_stencil<S: StencilRows>(
         .with_min_len(ROWS_PER_TASK)
         .enumerate()
         .for_each(|(u, len)| {
-            let range = list.row_range(to_particle[u] as usize);
+            let i = to_particle[u] as usize;
+            if to_unknown[i] == u32::MAX {
+                *len = 1;
+                return;
+            }
+            let range = list.row_range(i);
             *len = 1 + indices[range.clone()]
                 .iter()
                 .zip(&distances[range])
@@ -182,26 +194,42 @@ pub fn assemble_stencil<S: StencilRows>(
                     });
                 }
                 let rr = &mut r[(u - urange.start) * k..(u - urange.start + 1) * k];
-                for pair in coupled_pairs(rows, list, i, &couples) {
-                    let (j, _, cij) = pair?;
-                    diag += cij;
-                    match to_unknown[j] {
-                        u32::MAX => {
-                            let kv = &known[j * k..(j + 1) * k];
-                            for (q, &x) in kv.iter().enumerate() {
-                                if !x.is_finite() {
-                                    return Err(SolverError::NonFinite {
-                                        what: "known (Dirichlet) value",
-                                        index: j,
-                                    });
-                                }
-                                rr[q] += cij * x;
-                            }
+                let held = to_unknown[i] == u32::MAX;
+                if held {
+                    for pair in coupled_pairs(rows, list, i, &couples) {
+                        diag += pair?.2;
+                    }
+                    for (q, &x) in known[i * k..(i + 1) * k].iter().enumerate() {
+                        if !x.is_finite() {
+                            return Err(SolverError::NonFinite {
+                                what: "known (Dirichlet) value",
+                                index: i,
+                            });
                         }
-                        uj => {
-                            c[at] = uj;
-                            v[at] = -cij;
-                            at += 1;
+                        rr[q] = diag * x;
+                    }
+                } else {
+                    for pair in coupled_pairs(rows, list, i, &couples) {
+                        let (j, _, cij) = pair?;
+                        diag += cij;
+                        match to_unknown[j] {
+                            u32::MAX => {
+                                let kv = &known[j * k..(j + 1) * k];
+                                for (q, &x) in kv.iter().enumerate() {
+                                    if !x.is_finite() {
+                                        return Err(SolverError::NonFinite {
+                                            what: "known (Dirichlet) value",
+                                            index: j,
+                                        });
+                                    }
+                                    rr[q] += cij * x;
+                                }
+                            }
+                            uj => {
+                                c[at] = uj;
+                                v[at] = -cij;
+                                at += 1;
+                            }
                         }
                     }
                 }
@@ -386,6 +414,85 @@ mod tests {
         fn coefficient(&self, i: usize, j: usize, r: f64) -> f64 {
             (2.1 / r - 1.0) * (1.0 + ((i + j) % 5) as f64)
         }
+    }
+
+    /// Numbered particles whose column entry says "known" get a held row (their diagonal
+    /// alone, scaled as the full row, with the known value on the right-hand side); every other
+    /// row equals the row of the system that does not number them.
+    #[test]
+    fn held_rows_keep_the_numbering_and_return_the_known_value() {
+        let pos = regular_lattice::<2>([10, 8], 1.0, Vector2::zeros()).expect("lattice");
+        let list = NeighborSearch::<2>::new(2.1)
+            .expect("search")
+            .build(&pos)
+            .expect("list");
+        let n = pos.len();
+        let dummy: Vec<bool> = (0..n).map(|i| i % 13 == 0).collect();
+        let numbered: Vec<bool> = (0..n).map(|i| !dummy[i]).collect();
+        let held = |i: usize| numbered[i] && i % 5 == 2;
+        let unknown: Vec<bool> = (0..n).map(|i| numbered[i] && !held(i)).collect();
+        let rows = Unit { dummy: &dummy };
+        let known: Vec<f64> = (0..n).map(|i| (i as f64 * 0.61).cos()).collect();
+        let kv = KnownValues {
+            values: &known,
+            components: 1,
+        };
+        let assemble_with = |map: &UnknownMap, columns: Option<&[u32]>| {
+            let (mut m, mut rhs) = (CsrMatrix::default(), Vec::new());
+            assemble_stencil((map, columns), (&list, 2.1), &rows, kv, &mut m, &mut rhs)
+                .expect("assembly");
+            (m, rhs)
+        };
+        let wide = UnknownMap::from_mask(&numbered).expect("map");
+        let columns: Vec<u32> = (0..n)
+            .map(|i| {
+                if held(i) {
+                    u32::MAX
+                } else {
+                    wide.unknown_table()[i]
+                }
+            })
+            .collect();
+        let (m, rhs) = assemble_with(&wide, Some(&columns));
+        let narrow = UnknownMap::from_mask(&unknown).expect("map");
+        let (reference, rhs_ref) = assemble_with(&narrow, None);
+        let mut held_rows = 0;
+        for i in (0..n).filter(|&i| numbered[i]) {
+            let u = wide.unknown(i).expect("numbered");
+            if held(i) {
+                held_rows += 1;
+                let full: f64 = rows.diagonal(i)
+                    + list
+                        .neighbors(i)
+                        .iter()
+                        .zip(list.neighbor_distances(i))
+                        .filter(|&(&j, &r)| r < 2.1 && rows.participates(j as usize))
+                        .map(|(&j, &r)| rows.coefficient(i, j as usize, r))
+                        .sum::<f64>();
+                for v in 0..wide.n_unknowns() {
+                    let expected = if v == u { full } else { 0.0 };
+                    let a = m.get(u, v).expect("in range");
+                    assert!((a - expected).abs() <= 1e-12 * full, "held row {i}: {a}");
+                }
+                assert!((rhs[u] - full * known[i]).abs() <= 1e-12 * full);
+                continue;
+            }
+            let ur = narrow.unknown(i).expect("unknown");
+            for j in (0..n).filter(|&j| numbered[j]) {
+                let a = m
+                    .get(u, wide.unknown(j).expect("numbered"))
+                    .expect("in range");
+                let b = narrow
+                    .unknown(j)
+                    .map_or(0.0, |v| reference.get(ur, v).expect("in"));
+                assert!(
+                    (a - b).abs() <= 1e-12 * b.abs().max(1.0),
+                    "{i} {j}: {a} {b}"
+                );
+            }
+            assert!((rhs[u] - rhs_ref[ur]).abs() <= 1e-12 * rhs_ref[ur].abs().max(1.0));
+        }
+        assert!(held_rows > 5);
     }
 
     #[test]

@@ -160,8 +160,8 @@ fn rotating_walls_keep_their_radius_with_an_exact_advance() {
 
 /// Preconditioner set-ups shared by consecutive steps (`preconditioner_steps = 3`): the
 /// viscous and pressure solves of a water tank with implicit viscosity keep the numbering and the
-/// IC(0) factor of steps 0, 3, 6, ... (reported in the step report; the PPE only while its free
-/// surface is unchanged), a solver used on its own sets up every time, and the state after 9
+/// IC(0) factor of steps 0, 3, 6, ... (reported in the step report; the PPE while no particle
+/// outside its numbering leaves the free surface), a solver used on its own sets up every time, and the state after 9
 /// steps matches fresh set-ups every step to the solvers' tolerance.
 #[test]
 fn preconditioners_shared_between_steps_keep_the_solution() {
@@ -215,9 +215,11 @@ fn preconditioners_shared_between_steps_keep_the_solution() {
         reused.iter().filter(|r| r.0).count() >= 4,
         "{reused:?}, iterations {its:?}"
     );
+    // The PPE numbers the surface particles near the unknowns' density with held rows
+    // (PressureSettings::reserve_ratio), so its set-up too serves every step in between.
     let ppe = reused.iter().filter(|r| r.1).count();
     assert!(
-        ppe >= 3,
+        ppe >= 5,
         "PPE set-ups reused in {ppe} of 9 steps: {reused:?}"
     );
     assert!(reused.iter().step_by(3).all(|r| !r.1), "{reused:?}");
@@ -327,4 +329,62 @@ fn recorded_wall_forces_hold_the_column_up_and_do_not_depend_on_the_thread_count
     let (one, _, _) = recorded_column_forces(60, 1);
     let (two, _, _) = recorded_column_forces(60, 2);
     assert_eq!(one, two, "the recorded forces depend on the thread count");
+}
+
+/// A collapsing water column, where particles join and leave the free surface every step: with
+/// the reserve of held rows (`PressureSettings::reserve_ratio`, the default) the PPE keeps its
+/// set-up between the new ones at steps 0, 3, 6, ... (7 of the 8 steps that may: measured);
+/// numbering only the unknowns, a change of the surface forces a new set-up on most of them (2
+/// of 8). The pressures agree to the solver tolerance.
+#[test]
+fn held_surface_rows_let_the_pressure_set_up_serve_a_moving_surface() {
+    let l0 = 0.02;
+    let run = |reserve: Option<f64>| {
+        let mut p = Particles::<2>::tank(l0, [40, 24], [14, 20], 2, 2).unwrap();
+        let mut cfg = config(l0, 2e-3);
+        cfg.preconditioner_steps = 3;
+        cfg.pressure.reserve_ratio = reserve;
+        let mut step = SemiImplicitStep::new(
+            cfg,
+            InverseDistance,
+            NoViscosity,
+            NumberDensitySource { relaxation: 0.2 },
+            MinimumValue(StandardGradient),
+            Pcg::ic0(SolverSettings::with_relative_tolerance(1e-10)),
+            StaticWalls,
+        )
+        .unwrap();
+        // Let the column start to fall, then count over 12 steps.
+        for _ in 0..60 {
+            step.step(&mut p).unwrap();
+        }
+        let (mut reused, mut held) = (0, 0);
+        for _ in 0..12 {
+            let r = step.step(&mut p).unwrap();
+            reused += usize::from(r.pressure.preconditioner_reused);
+            held = held.max(r.pressure.held);
+        }
+        (p, reused, held)
+    };
+    let (with, reused_with, held) = run(Some(0.9));
+    let (without, reused_without, none_held) = run(None);
+    assert_eq!(none_held, 0);
+    assert!(held > 0, "no surface particle held");
+    // 8 of the 12 steps may keep a set-up (the others are multiples of 3).
+    assert!(
+        reused_with >= 7,
+        "set-ups reused in {reused_with} of 12 steps"
+    );
+    assert!(
+        reused_without <= 4,
+        "without the reserve {reused_without} of 12 steps reused the set-up"
+    );
+    let scale = without.pressure.iter().fold(0.0f64, |m, p| m.max(p.abs()));
+    let worst = (0..with.len()).fold(0.0f64, |m, i| {
+        m.max((with.pressure[i] - without.pressure[i]).abs())
+    });
+    assert!(
+        scale > 0.0 && worst <= 1e-6 * scale,
+        "{worst} of {scale} Pa"
+    );
 }
