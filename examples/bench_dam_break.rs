@@ -11,12 +11,15 @@
 //! unknowns are in the matrix, the PPE is solved with warm start to a relative tolerance of 1e-6
 //! (iterative solvers), and the solver is PCG (Jacobi or IC(0)) or the sparse Cholesky.
 //! Prints ms/step (mean over the run, whole step), PPE unknowns and iterations per step, and the
-//! front position.
+//! front position, then the stages of the step. `PPE_RTOL` sets the tolerance (default 1e-6),
+//! `SOLVER` runs one solver only, `PRECONDITIONER_STEPS` shares the PPE set-up (numbering and
+//! preconditioner) by that many steps (`StepConfig::preconditioner_steps`; default 1, and the
+//! direct solver always factorises anew).
 
 #[path = "common/dam_break.rs"]
 mod dam_break;
 
-use dam_break::run;
+use dam_break::run_sharing;
 use mps_fsw::mps_solvers::linear::{DirectCholesky, Pcg, SolverSettings};
 use mps_fsw::mps_solvers::ParticleKind;
 
@@ -43,24 +46,45 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .transpose()?
         .unwrap_or(1e-6);
     let only: Option<String> = std::env::var("SOLVER").ok();
-    println!("PPE relative tolerance {rtol:e} (PPE_RTOL)");
+    let share: usize = std::env::var("PRECONDITIONER_STEPS")
+        .ok()
+        .map(|s| s.parse())
+        .transpose()?
+        .unwrap_or(1);
+    println!("PPE relative tolerance {rtol:e} (PPE_RTOL), set-up shared by {share} steps (PRECONDITIONER_STEPS)");
     let settings = SolverSettings::with_relative_tolerance(rtol);
+    let mut stage_rows = Vec::new();
     for &l0 in &spacings {
         for name in ["pcg-jacobi", "pcg-ic0", "direct-cholesky"] {
             if only.as_deref().is_some_and(|o| o != name) {
                 continue;
             }
             let res = match name {
-                "pcg-jacobi" => run(l0, t_end, Pcg::jacobi(settings)),
-                "pcg-ic0" => run(l0, t_end, Pcg::ic0(settings)),
-                _ => run(
+                "pcg-jacobi" => run_sharing(l0, t_end, Pcg::jacobi(settings), share),
+                "pcg-ic0" => run_sharing(l0, t_end, Pcg::ic0(settings), share),
+                _ => run_sharing(
                     l0,
                     t_end,
                     DirectCholesky::new(SolverSettings::with_relative_tolerance(1e-9)),
+                    // A stale factorisation does not solve the new matrix: always fresh.
+                    1,
                 ),
             };
             match res {
-                Ok((p, r)) => println!(
+                Ok((p, r)) => {
+                    let st = &r.stages;
+                    stage_rows.push(format!(
+                        "| {l0} | {name} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.0} % |",
+                        1e3 * st.viscous,
+                        1e3 * st.advect_neighbors,
+                        1e3 * st.density_surface,
+                        r.assemble_ms,
+                        r.solve_ms,
+                        1e3 * st.pressure - r.assemble_ms - r.solve_ms,
+                        1e3 * st.correction,
+                        100.0 * r.reused,
+                    ));
+                    println!(
                     "| {l0} | {} ({} / {} / {}) | {:.3e} | {} | {name} | {:.2} | {:.2} | {:.0} | {:.1} | {:.4} |",
                     p.len(),
                     p.count(ParticleKind::Fluid),
@@ -73,10 +97,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     r.unknowns,
                     r.iters,
                     r.front
-                ),
+                    )
+                }
                 Err(e) => println!("| {l0} | - | - | - | {name} | failed: {e} |"),
             }
         }
+    }
+    println!();
+    println!("Stages, ms per step (the PPE split into its assembly, its solve with the preconditioner set-up, and the rest: numbering, source, write-back):");
+    println!("| l0 [m] | solver | viscous | advection, collisions, list | density, surface, divergence | PPE assembly | PPE solve | PPE rest | correction, checks | PPE set-up kept |");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    for row in stage_rows {
+        println!("{row}");
     }
     Ok(())
 }

@@ -17,6 +17,12 @@ pub struct Row {
     pub solve_ms: f64,
     pub front: f64,
     pub steps: u64,
+    /// Mean seconds per step of each stage of the step.
+    pub stages: StageSeconds,
+    /// Mean seconds per step of the PPE assembly (matrix and source).
+    pub assemble_ms: f64,
+    /// Share of the steps whose PPE kept the set-up of a step before.
+    pub reused: f64,
 }
 
 /// Runs the dam break at spacing `l0` (m) to `t_end` (s) with `solver` for the PPE; returns the
@@ -25,6 +31,17 @@ pub fn run<L: LinearSolver>(
     l0: f64,
     t_end: f64,
     solver: L,
+) -> Result<(Particles<2>, Row), StepError> {
+    run_sharing(l0, t_end, solver, 1)
+}
+
+/// [`run`] with the PPE's unknown numbering and preconditioner shared by `preconditioner_steps`
+/// consecutive steps (`StepConfig::preconditioner_steps`; 1 = a new set-up every step).
+pub fn run_sharing<L: LinearSolver>(
+    l0: f64,
+    t_end: f64,
+    solver: L,
+    preconditioner_steps: usize,
 ) -> Result<(Particles<2>, Row), StepError> {
     let nodes = |len: f64| (len / l0).round() as usize + 1;
     let mut p = Particles::<2>::tank(
@@ -35,14 +52,24 @@ pub fn run<L: LinearSolver>(
         2,
     )?;
     let dt = mps_basic_dt(l0);
-    let mut step = mps_basic_step(mps_basic_config(l0, dt), p.len(), solver)?;
+    let mut config = mps_basic_config(l0, dt);
+    config.preconditioner_steps = preconditioner_steps;
+    let mut step = mps_basic_step(config, p.len(), solver)?;
     let (mut iters, mut unknowns, mut solve) = (0usize, 0usize, 0.0);
+    let (mut stages, mut assemble, mut reused) = (StageSeconds::default(), 0.0, 0usize);
     let start = std::time::Instant::now();
     while step.time() < t_end - 0.5 * dt {
         let r = step.step(&mut p)?;
         iters += r.pressure.iterations;
         unknowns += r.pressure.unknowns;
         solve += r.pressure.solve_seconds;
+        assemble += r.pressure.assemble_seconds;
+        reused += usize::from(r.pressure.preconditioner_reused);
+        stages.viscous += r.stages.viscous;
+        stages.advect_neighbors += r.stages.advect_neighbors;
+        stages.density_surface += r.stages.density_surface;
+        stages.pressure += r.stages.pressure;
+        stages.correction += r.stages.correction;
     }
     let steps = step.steps();
     let xmax = (0..p.len())
@@ -59,6 +86,15 @@ pub fn run<L: LinearSolver>(
             solve_ms: 1e3 * solve / s,
             front: xmax,
             steps,
+            stages: StageSeconds {
+                viscous: stages.viscous / s,
+                advect_neighbors: stages.advect_neighbors / s,
+                density_surface: stages.density_surface / s,
+                pressure: stages.pressure / s,
+                correction: stages.correction / s,
+            },
+            assemble_ms: 1e3 * assemble / s,
+            reused: reused as f64 / s,
         },
     ))
 }
