@@ -128,6 +128,29 @@ pub(crate) fn check_len(
     }
 }
 
+/// Checks that the input `v` is finite and `> 0` (`>= 0` with `allow_zero`), else
+/// [`StepError::InvalidInput`] naming `what`.
+pub(crate) fn check_input_scalar(
+    what: &'static str,
+    v: f64,
+    allow_zero: bool,
+) -> Result<(), StepError> {
+    if v.is_finite() && (v > 0.0 || (allow_zero && v == 0.0)) {
+        Ok(())
+    } else {
+        Err(StepError::InvalidInput {
+            what,
+            index: 0,
+            value: v,
+            reason: if allow_zero {
+                "must be finite and >= 0"
+            } else {
+                "must be finite and > 0"
+            },
+        })
+    }
+}
+
 /// Checks that `value` is finite and `> 0`.
 pub(crate) fn check_positive(name: &'static str, value: f64) -> Result<(), StepError> {
     if value.is_finite() && value > 0.0 {

@@ -30,7 +30,7 @@
 //! true lattice limit, from the checkerboard mode, is about 1.49 times larger, so the bound is
 //! conservative by at most that factor).
 
-use crate::error::{check_len, StepError};
+use crate::error::{check_input_scalar, check_len, StepError};
 use mps_kernels::{LaplacianScheme, OperatorContext, VariableCoefficientLaplacian, WeightFunction};
 use nalgebra::SVector;
 use rayon::prelude::*;
@@ -44,19 +44,6 @@ pub const VISCOUS_LIMIT_NAME: &str =
 
 /// Name of the CFL limit in [`StepError::StabilityLimit`].
 pub const CFL_LIMIT_NAME: &str = "Courant number u_max dt / l0";
-
-fn positive(what: &'static str, v: f64) -> Result<(), StepError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(StepError::InvalidInput {
-            what,
-            index: 0,
-            value: v,
-            reason: "must be finite and > 0",
-        })
-    }
-}
 
 /// Largest particle speed `max_i |u_i|` (m/s); a non-finite velocity is
 /// [`StepError::NonFinite`] naming the particle.
@@ -79,16 +66,9 @@ pub fn max_speed<const D: usize>(u: &[SVector<f64, D>]) -> Result<f64, StepError
 /// Largest `dt` (s) allowed by the CFL limit `dt <= courant * l0 / u_max`; infinite when
 /// `u_max == 0`. `l0` in m, `u_max` in m/s.
 pub fn cfl_max_dt(l0: f64, u_max: f64, courant: f64) -> Result<f64, StepError> {
-    positive("particle spacing l0", l0)?;
-    positive("Courant number", courant)?;
-    if !(u_max.is_finite() && u_max >= 0.0) {
-        return Err(StepError::InvalidInput {
-            what: "maximum speed u_max",
-            index: 0,
-            value: u_max,
-            reason: "must be finite and >= 0",
-        });
-    }
+    check_input_scalar("particle spacing l0", l0, false)?;
+    check_input_scalar("Courant number", courant, false)?;
+    check_input_scalar("maximum speed u_max", u_max, true)?;
     Ok(if u_max == 0.0 {
         f64::INFINITY
     } else {
@@ -99,7 +79,7 @@ pub fn cfl_max_dt(l0: f64, u_max: f64, courant: f64) -> Result<f64, StepError> {
 /// Checks the CFL limit `u_max dt / l0 <= courant`; a violation is
 /// [`StepError::StabilityLimit`] with the Courant number and the largest admissible `dt`.
 pub fn check_cfl(dt: f64, l0: f64, u_max: f64, courant: f64) -> Result<(), StepError> {
-    positive("time step dt", dt)?;
+    check_input_scalar("time step dt", dt, false)?;
     let dt_max = cfl_max_dt(l0, u_max, courant)?;
     if dt <= dt_max {
         return Ok(());
@@ -158,8 +138,8 @@ pub fn explicit_viscous_max_dt(rate: f64, safety: f64) -> f64 {
 /// Gershgorin bound); a violation is [`StepError::StabilityLimit`] naming the limit, the value and
 /// the largest admissible `dt`.
 pub fn check_explicit_viscous(dt: f64, rate: f64, max_number: f64) -> Result<(), StepError> {
-    positive("time step dt", dt)?;
-    positive("maximum explicit viscous number", max_number)?;
+    check_input_scalar("time step dt", dt, false)?;
+    check_input_scalar("maximum explicit viscous number", max_number, false)?;
     let value = dt * rate;
     if value <= max_number {
         return Ok(());

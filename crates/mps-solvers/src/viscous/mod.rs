@@ -81,7 +81,7 @@ use images::{is_active, resolve};
 pub use implicit::{ImplicitViscosity, DEFAULT_VISCOUS_TOLERANCE};
 pub use pairs::pair_dissipation_density;
 
-use crate::error::{check_len, StepError};
+use crate::error::{check_input_scalar, check_len, StepError};
 use crate::linear::partition::ROWS_PER_SLAB;
 use crate::linear::{
     assemble_central_stencil, assemble_stencil, make_solver, CsrMatrix, KnownValues, LinearSolver,
@@ -238,23 +238,6 @@ pub trait ViscousTerm<const D: usize> {
     }
 }
 
-fn check_scalar(what: &'static str, v: f64, allow_zero: bool) -> Result<(), StepError> {
-    if v.is_finite() && (v > 0.0 || (allow_zero && v == 0.0)) {
-        Ok(())
-    } else {
-        Err(StepError::InvalidInput {
-            what,
-            index: 0,
-            value: v,
-            reason: if allow_zero {
-                "must be finite and >= 0"
-            } else {
-                "must be finite and > 0"
-            },
-        })
-    }
-}
-
 /// Input checks shared by the models: lengths, `dt > 0`, finite `g`, `rho > 0` on free particles,
 /// finite velocities.
 fn check_common<const D: usize>(
@@ -272,7 +255,7 @@ fn check_common<const D: usize>(
     if let Some(p) = images {
         check_len("periodic image table", n, p.n_particles())?;
     }
-    check_scalar("time step dt", dt, false)?;
+    check_input_scalar("time step dt", dt, false)?;
     if let Some(k) = g.iter().position(|x| !x.is_finite()) {
         return Err(StepError::InvalidInput {
             what: "body acceleration g",
