@@ -73,15 +73,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             match res {
                 Ok((p, r)) => {
                     let st = &r.stages;
+                    let ms = |total: f64| 1e3 * total / r.steps as f64;
                     stage_rows.push(format!(
                         "| {l0} | {name} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.0} % |",
-                        1e3 * st.viscous,
-                        1e3 * st.advect_neighbors,
-                        1e3 * st.density_surface,
+                        ms(st.viscous),
+                        ms(st.advect_neighbors),
+                        ms(st.density_surface),
                         r.assemble_ms,
                         r.solve_ms,
-                        1e3 * st.pressure - r.assemble_ms - r.solve_ms,
-                        1e3 * st.correction,
+                        ms(st.pressure) - r.assemble_ms - r.solve_ms,
+                        ms(st.correction),
                         100.0 * r.reused,
                     ));
                     println!(

@@ -15,6 +15,7 @@
 use mps_fsw::fsw_case::{volume_simulation, FswStepReport, SceneConfig, ValidatedScene};
 use mps_fsw::mps_kernels::NeighborSearch;
 use mps_fsw::mps_solvers::linear::CsrMatrix;
+use mps_fsw::mps_solvers::StageSeconds;
 use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::time::Instant;
@@ -24,11 +25,7 @@ use std::time::Instant;
 struct Stages {
     steps: usize,
     total: f64,
-    viscous: f64,
-    advect: f64,
-    density: f64,
-    pressure: f64,
-    correction: f64,
+    mps: StageSeconds,
     viscosity: f64,
     dissipation: f64,
     loads: f64,
@@ -42,14 +39,9 @@ struct Stages {
 
 impl Stages {
     fn add(&mut self, r: &FswStepReport, wall: f64) {
-        let m = &r.mps.stages;
         self.steps += 1;
         self.total += wall;
-        self.viscous += m.viscous;
-        self.advect += m.advect_neighbors;
-        self.density += m.density_surface;
-        self.pressure += m.pressure;
-        self.correction += m.correction;
+        self.mps += r.mps.stages;
         self.viscosity += r.stages.viscosity;
         self.dissipation += r.stages.dissipation;
         self.loads += r.stages.loads;
@@ -66,13 +58,19 @@ impl Stages {
         vec![
             (
                 "viscous prediction (assembly, IC(0), 3-component PCG)",
-                ms(self.viscous),
+                ms(self.mps.viscous),
             ),
-            ("advection + neighbour list at r*", ms(self.advect)),
-            ("number density, free surface, divergence", ms(self.density)),
-            ("pressure Poisson equation", ms(self.pressure)),
+            (
+                "advection + neighbour list at r*",
+                ms(self.mps.advect_neighbors),
+            ),
+            (
+                "number density, free surface, divergence",
+                ms(self.mps.density_surface),
+            ),
+            ("pressure Poisson equation", ms(self.mps.pressure)),
             ("  of which assembly", ms(self.ppe_assembly)),
-            ("correction + checks", ms(self.correction)),
+            ("correction + checks", ms(self.mps.correction)),
             (
                 "velocity gradient, strain rate, viscosity",
                 ms(self.viscosity),

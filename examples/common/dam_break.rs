@@ -17,7 +17,7 @@ pub struct Row {
     pub solve_ms: f64,
     pub front: f64,
     pub steps: u64,
-    /// Mean seconds per step of each stage of the step.
+    /// Seconds of each stage of the step, summed over the run.
     pub stages: StageSeconds,
     /// Mean seconds per step of the PPE assembly (matrix and source).
     pub assemble_ms: f64,
@@ -65,11 +65,7 @@ pub fn run_sharing<L: LinearSolver>(
         solve += r.pressure.solve_seconds;
         assemble += r.pressure.assemble_seconds;
         reused += usize::from(r.pressure.preconditioner_reused);
-        stages.viscous += r.stages.viscous;
-        stages.advect_neighbors += r.stages.advect_neighbors;
-        stages.density_surface += r.stages.density_surface;
-        stages.pressure += r.stages.pressure;
-        stages.correction += r.stages.correction;
+        stages += r.stages;
     }
     let steps = step.steps();
     let xmax = (0..p.len())
@@ -86,13 +82,7 @@ pub fn run_sharing<L: LinearSolver>(
             solve_ms: 1e3 * solve / s,
             front: xmax,
             steps,
-            stages: StageSeconds {
-                viscous: stages.viscous / s,
-                advect_neighbors: stages.advect_neighbors / s,
-                density_surface: stages.density_surface / s,
-                pressure: stages.pressure / s,
-                correction: stages.correction / s,
-            },
+            stages,
             assemble_ms: 1e3 * assemble / s,
             reused: reused as f64 / s,
         },

@@ -17,6 +17,17 @@ pub struct StageSeconds {
     pub correction: f64,
 }
 
+impl std::ops::AddAssign for StageSeconds {
+    /// Adds another step's stage seconds, stage by stage (totals over a run).
+    fn add_assign(&mut self, other: Self) {
+        self.viscous += other.viscous;
+        self.advect_neighbors += other.advect_neighbors;
+        self.density_surface += other.density_surface;
+        self.pressure += other.pressure;
+        self.correction += other.correction;
+    }
+}
+
 /// What one step did.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct StepReport {
