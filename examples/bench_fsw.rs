@@ -1,6 +1,7 @@
 //! Benchmark of the coupled FSW step: the stage table on 1 and 2 threads for a cut of a scene,
 //! the cost per particle-step and the memory per particle across sizes, and the bandwidth of the
-//! sparse matrix-vector product against the machine's STREAM-triad bandwidth.
+//! sparse matrix-vector product (on the scene's matrix and on a lattice matrix larger than the L3
+//! cache) against the machine's STREAM-triad bandwidth.
 //!
 //! Run: `cargo run --release --features examples --example bench_fsw -- [--scene S.toml] [--steps N]
 //! [--threads 1,2] [--sizes [SCENE@]MM,...] [--write docs/performance_fsw.md]`
@@ -199,6 +200,8 @@ struct SizePoint {
     bytes_per_particle: f64,
     visc_it: f64,
     ppe_it: f64,
+    /// µs per particle-step in the viscous and pressure stages (assembly, set-up, solve).
+    us_solves: f64,
 }
 
 fn size_point(path: &str, spacing_mm: f64) -> SizePoint {
@@ -226,6 +229,7 @@ fn size_point(path: &str, spacing_mm: f64) -> SizePoint {
         bytes_per_particle: bytes / n as f64,
         visc_it: st.visc_it / st.steps as f64,
         ppe_it: st.ppe_it / st.steps as f64,
+        us_solves: 1e6 * (st.mps.viscous + st.mps.pressure) / st.steps as f64 / n as f64,
     }
 }
 
@@ -251,12 +255,13 @@ fn triad_gb_s(n: usize) -> f64 {
     24.0 * n as f64 / best / 1e9
 }
 
-/// An MPS Laplacian-pattern matrix (`r_e = 2.1 l0`, weight `r_e / r - 1`) on the particles of
-/// the scene, in the simulation's cell order.
-fn scene_matrix(scene: &ValidatedScene) -> CsrMatrix {
-    let sim = volume_simulation(scene).unwrap_or_else(|e| panic!("scene: {e}"));
-    let pos = &sim.particles().position;
-    let re = 2.1 * scene.plate.spacing;
+/// Side of the cubic lattice of the second SpMV matrix: 70^3 = 343 000 rows, about 130 MB moved
+/// per product, four times the largest L3 cache seen on the project's VMs (32 MiB).
+const LATTICE_SIDE: usize = 70;
+
+/// An MPS Laplacian-pattern matrix (radius `re`, weight `re / r - 1`, diagonal `1 - sum`) on
+/// the points `pos`, rows in their order.
+fn laplacian_pattern(pos: &[nalgebra::Vector3<f64>], re: f64) -> CsrMatrix {
     let list = NeighborSearch::<3>::new(re)
         .and_then(|mut s| s.build(pos))
         .unwrap_or_else(|e| panic!("neighbours: {e}"));
@@ -354,7 +359,7 @@ fn main() {
     if !o.sizes.is_empty() {
         let _ = writeln!(
             md,
-            "\n## Size sweep\n\n`plate.spacing_mm` overridden; {max_threads} thread(s), 2 warm-up and 3 timed steps each. Memory: resident-set growth from before the scene was built to after the timed steps, per particle.\n\n| scene | l0 (mm) | particles | ms per step | µs per particle-step | bytes per particle | viscous its | PPE its |\n|---|---|---|---|---|---|---|---|"
+            "\n## Size sweep\n\n`plate.spacing_mm` overridden; {max_threads} thread(s), 2 warm-up and 3 timed steps each. Memory: resident-set growth from before the scene was built to after the timed steps, per particle.\n\n| scene | l0 (mm) | particles | ms per step | µs per particle-step | of which the two solves | the rest | bytes per particle | viscous its | PPE its |\n|---|---|---|---|---|---|---|---|---|---|"
         );
         let mut points = Vec::new();
         for (path, s) in &o.sizes {
@@ -367,11 +372,13 @@ fn main() {
             );
             let _ = writeln!(
                 md,
-                "| `{path}` | {} | {} | {:.1} | {:.2} | {:.0} | {:.1} | {:.1} |",
+                "| `{path}` | {} | {} | {:.1} | {:.2} | {:.2} | {:.2} | {:.0} | {:.1} | {:.1} |",
                 p.spacing_mm,
                 p.particles,
                 p.ms_per_step,
                 p.us_per_particle_step,
+                p.us_solves,
+                p.us_per_particle_step - p.us_solves,
                 p.bytes_per_particle,
                 p.visc_it,
                 p.ppe_it
@@ -391,19 +398,49 @@ fn main() {
             "\nCost per particle-step from the cheapest to the dearest size: {:.2}x.",
             hi / lo
         );
+        let spread = |f: &dyn Fn(&SizePoint) -> f64| {
+            let v = points.iter().map(f);
+            v.clone().fold(0.0, f64::max) / v.fold(f64::INFINITY, f64::min)
+        };
+        let _ = writeln!(
+            md,
+            "The two solves alone: {:.2}x; everything else: {:.2}x; solver iterations per step (viscous + PPE): {:.2}x.",
+            spread(&|p| p.us_solves),
+            spread(&|p| p.us_per_particle_step - p.us_solves),
+            spread(&|p| p.visc_it + p.ppe_it)
+        );
     }
-    let a = scene_matrix(&scene);
     let _ = writeln!(
         md,
-        "\n## SpMV bandwidth\n\nAn MPS Laplacian-pattern matrix on the scene's particles (r_e = 2.1 l0, cell order): {} rows, {} entries ({:.1} per row), {:.1} MB moved per product (values 8 B + column 4 B per entry, 24 B per row for row pointer, x and y). Best of 20 products; triad `a = b + 3 c` on 2^25 doubles, 24 B per element, best of 5.\n\n| threads | SpMV GB/s | triad GB/s | SpMV / triad |\n|---|---|---|---|",
-        a.dim(),
-        a.nnz(),
-        a.nnz() as f64 / a.dim() as f64,
-        spmv_bytes(&a) / 1e6
+        "\n## SpMV bandwidth\n\nMPS Laplacian-pattern matrices (r_e = 2.1 l0, weight `r_e / r - 1`): one on the scene's particles in the simulation's cell order, one on a {LATTICE_SIDE}^3 cubic lattice, four times the 32 MiB L3 cache of the largest VM measured here, so that its products stream from memory. Bytes moved per product: values 8 B + column 4 B per entry, 24 B per row for row pointer, x and y. Best of 20 products; triad `a = b + 3 c` on 2^25 doubles, 24 B per element, best of 5.\n\n| matrix | rows | entries per row | MB per product | threads | SpMV GB/s | triad GB/s | SpMV / triad |\n|---|---|---|---|---|---|---|---|"
     );
-    for &t in &o.threads {
-        let (s, tr) = pool(t).install(|| (spmv_gb_s(&a), triad_gb_s(1 << 25)));
-        let _ = writeln!(md, "| {t} | {s:.2} | {tr:.2} | {:.0} % |", 100.0 * s / tr);
+    let lattice = mps_fsw::mps_kernels::regular_lattice::<3>(
+        [LATTICE_SIDE; 3],
+        scene.plate.spacing,
+        nalgebra::Vector3::zeros(),
+    )
+    .unwrap_or_else(|e| panic!("lattice: {e}"));
+    let scene_pos = volume_simulation(&scene)
+        .unwrap_or_else(|e| panic!("scene: {e}"))
+        .particles()
+        .position
+        .clone();
+    for (name, pos) in [
+        ("the scene's particles", &scene_pos),
+        ("cubic lattice", &lattice),
+    ] {
+        let a = laplacian_pattern(pos, 2.1 * scene.plate.spacing);
+        for &t in &o.threads {
+            let (s, tr) = pool(t).install(|| (spmv_gb_s(&a), triad_gb_s(1 << 25)));
+            let _ = writeln!(
+                md,
+                "| {name} | {} | {:.1} | {:.1} | {t} | {s:.2} | {tr:.2} | {:.0} % |",
+                a.dim(),
+                a.nnz() as f64 / a.dim() as f64,
+                spmv_bytes(&a) / 1e6,
+                100.0 * s / tr
+            );
+        }
     }
     print!("{md}");
     if let Some(path) = o.write {

@@ -21,6 +21,7 @@ use nalgebra::SVector;
 
 mod list;
 
+pub(crate) use list::fill_offsets;
 pub use list::NeighborList;
 use rayon::prelude::*;
 
@@ -408,16 +409,14 @@ impl<const D: usize> NeighborSearch<D> {
         if let Some(b) = &self.grid.periodic {
             list.periods.extend(b.lengths().iter());
         }
-        list.offsets.clear();
-        list.offsets.reserve(n + 1);
-        list.offsets.push(0);
-        let mut acc = 0;
-        for buf in &self.chunks {
-            for &cnt in &buf.counts {
-                acc += cnt;
-                list.offsets.push(acc);
-            }
-        }
+        let chunks = &self.chunks;
+        fill_offsets(
+            &mut list.offsets,
+            chunks,
+            CHUNK_ROWS,
+            |b| b.counts.as_slice(),
+            |c| chunks[c].len,
+        );
         resize_with_headroom(&mut list.indices, total, 0);
         resize_with_headroom(&mut list.distances, total, 0.0);
         // Chunk c's entries start at the offset of its first row.

@@ -18,6 +18,7 @@
 //! assert_eq!(values, [0, 1, 1, 2, 2, 2]);
 //! ```
 
+use rayon::prelude::*;
 use std::convert::Infallible;
 use std::ops::Range;
 
@@ -124,6 +125,33 @@ pub fn resize_with_headroom<T: Clone>(v: &mut Vec<T>, len: usize, value: T) {
     v.resize(len, value);
 }
 
+/// Elements per task of [`equal_slices`] and [`copy_into`]: large enough that a task's cost
+/// dwarfs rayon's hand-off, small enough for both cores to share a 59 410-particle field.
+const COPY_CHUNK: usize = 4096;
+
+/// `a == b` (element-wise `PartialEq`, so a NaN never equals itself), compared in parallel
+/// chunks: the bitwise check of a particle field against a cached copy (1.4 MB for 59 410
+/// positions in 3-D) was a serial pass that kept the second core idle.
+pub fn equal_slices<T: PartialEq + Sync>(a: &[T], b: &[T]) -> bool {
+    a.len() == b.len()
+        && a.par_chunks(COPY_CHUNK)
+            .zip(b.par_chunks(COPY_CHUNK))
+            .all(|(x, y)| x == y)
+}
+
+/// `dst` becomes a copy of `src` (its storage reused, grown with
+/// [`resize_with_headroom`]), copied in parallel chunks.
+pub fn copy_into<T: Copy + Send + Sync>(dst: &mut Vec<T>, src: &[T]) {
+    let Some(&first) = src.first() else {
+        dst.clear();
+        return;
+    };
+    resize_with_headroom(dst, src.len(), first);
+    dst.par_chunks_mut(COPY_CHUNK)
+        .zip(src.par_chunks(COPY_CHUNK))
+        .for_each(|(d, s)| d.copy_from_slice(s));
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -169,5 +197,26 @@ mod tests {
             }
         });
         assert_eq!(r, Err(7));
+    }
+
+    #[test]
+    fn parallel_compare_and_copy_match_the_serial_ones() {
+        // Several chunks, the last one short; a difference only in the very last element.
+        let a: Vec<f64> = (0..3 * COPY_CHUNK + 17).map(|i| i as f64 * 0.5).collect();
+        let mut b = Vec::new();
+        copy_into(&mut b, &a);
+        assert_eq!(a, b);
+        assert!(equal_slices(&a, &b));
+        *b.last_mut().unwrap() += 1.0;
+        assert!(!equal_slices(&a, &b));
+        assert!(!equal_slices(&a, &b[..b.len() - 1]), "lengths differ");
+        // A NaN never equals itself, as with `==` on slices.
+        let nan = [f64::NAN];
+        assert!(!equal_slices(&nan, &nan));
+        // Copying a shorter or an empty slice shrinks the copy.
+        copy_into(&mut b, &a[..5]);
+        assert_eq!(b, &a[..5]);
+        copy_into(&mut b, &[]);
+        assert!(b.is_empty());
     }
 }

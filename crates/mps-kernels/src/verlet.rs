@@ -12,9 +12,9 @@
 //! displacements, so a particle wrapped back into the box does not count as having moved `L`.
 
 use crate::error::{check_radius, KernelError, Result};
-use crate::neighbor::{NeighborList, NeighborSearch};
+use crate::neighbor::{fill_offsets, NeighborList, NeighborSearch};
 use crate::periodic::PeriodicBox;
-use crate::pieces::{for_each_piece, resize_with_headroom};
+use crate::pieces::{copy_into, equal_slices, for_each_piece, resize_with_headroom};
 use crate::select::select_within;
 use nalgebra::SVector;
 use rayon::prelude::*;
@@ -83,8 +83,7 @@ impl<const D: usize> VerletNeighbors<D> {
         };
         if stale {
             self.search.rebuild(positions, &mut self.list)?;
-            self.reference.clear();
-            self.reference.extend_from_slice(positions);
+            copy_into(&mut self.reference, positions);
             self.rebuilds += 1;
         }
         Ok(stale)
@@ -104,7 +103,7 @@ impl<const D: usize> VerletNeighbors<D> {
     /// `r_e = 2.1 l0` with a skin of `0.3 l0`).
     pub fn current(&mut self, positions: &[SVector<f64, D>]) -> Result<&NeighborList> {
         let rebuilt = self.update(positions)?;
-        if rebuilt || self.current_for.as_slice() != positions {
+        if rebuilt || !equal_slices(&self.current_for, positions) {
             filter_with(
                 &self.list,
                 positions,
@@ -112,8 +111,7 @@ impl<const D: usize> VerletNeighbors<D> {
                 &mut self.current,
                 &mut self.chunks,
             );
-            self.current_for.clear();
-            self.current_for.extend_from_slice(positions);
+            copy_into(&mut self.current_for, positions);
         }
         Ok(&self.current)
     }
@@ -126,7 +124,7 @@ impl<const D: usize> VerletNeighbors<D> {
     /// The list [`current`](Self::current) last returned, if it was for exactly `positions`
     /// (and `None` otherwise): read-only access for callers that already updated it.
     pub fn current_for(&self, positions: &[SVector<f64, D>]) -> Option<&NeighborList> {
-        (self.current_for.as_slice() == positions).then_some(&self.current)
+        equal_slices(&self.current_for, positions).then_some(&self.current)
     }
     /// Radius within which the list is guaranteed complete (m).
     pub fn cutoff(&self) -> f64 {
@@ -252,16 +250,13 @@ pub(crate) fn filter_with<const D: usize>(
             *len = k;
         });
     let (mut offsets, mut indices, mut distances, mut periods_out) = out.take_parts();
-    offsets.clear();
-    offsets.reserve(n + 1);
-    offsets.push(0);
-    let mut acc = 0;
-    for counts in &chunks.counts {
-        for &c in counts {
-            acc += c;
-            offsets.push(acc);
-        }
-    }
+    let acc = fill_offsets(
+        &mut offsets,
+        &chunks.counts,
+        FILTER_ROWS,
+        |c| c.as_slice(),
+        |t| chunks.lens[t],
+    );
     resize_with_headroom(&mut indices, acc, 0);
     resize_with_headroom(&mut distances, acc, 0.0);
     // Each task's rows start at the offset of its first row.

@@ -1,6 +1,8 @@
 //! The compact (CSR) neighbour list that the searches produce and the operators read.
 
 use crate::error::{check_len, check_radius, KernelError, Result};
+use crate::pieces::resize_with_headroom;
+use rayon::prelude::*;
 
 /// A compact neighbour list: for particle `i`, its neighbours `j != i` with `|x_j - x_i| <= radius`
 /// are `indices[offsets[i]..offsets[i + 1]]`, and `distances[k] = |x_j - x_i|` (m) for the same `k`.
@@ -129,5 +131,59 @@ impl NeighborList {
             distances,
             periods: Vec::new(),
         })
+    }
+}
+
+/// Fills `offsets` (reused; length `rows + 1`) from row counts gathered in chunks: chunk `c`
+/// covers rows `c * chunk_rows..` (every chunk but the last exactly `chunk_rows` of them),
+/// `counts(chunk)` are its rows' entry counts and `total(c)` their sum. Returns the number
+/// of entries. The chunks are filled in parallel, each from the totals of the chunks before it,
+/// so the serial part is one pass over the chunks, not over the rows.
+pub(crate) fn fill_offsets<C: Sync>(
+    offsets: &mut Vec<usize>,
+    chunks: &[C],
+    chunk_rows: usize,
+    counts: impl Fn(&C) -> &[usize] + Sync,
+    total: impl Fn(usize) -> usize + Sync,
+) -> usize {
+    let rows: usize = chunks.iter().map(|c| counts(c).len()).sum();
+    resize_with_headroom(offsets, rows + 1, 0);
+    offsets[0] = 0;
+    offsets[1..]
+        .par_chunks_mut(chunk_rows.max(1))
+        .zip(chunks.par_iter())
+        .enumerate()
+        .for_each(|(c, (out, chunk))| {
+            let mut acc: usize = (0..c).map(&total).sum();
+            for (o, &k) in out.iter_mut().zip(counts(chunk)) {
+                acc += k;
+                *o = acc;
+            }
+        });
+    (0..chunks.len()).map(total).sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn chunked_offsets_equal_the_serial_prefix_sum() {
+        // 3 chunks of 4 rows and a last one of 2, with uneven counts.
+        let chunks: Vec<Vec<usize>> = vec![
+            vec![3, 0, 5, 1],
+            vec![0, 0, 0, 0],
+            vec![7, 2, 2, 9],
+            vec![4, 1],
+        ];
+        let totals: Vec<usize> = chunks.iter().map(|c| c.iter().sum()).collect();
+        let mut offsets = vec![99; 3];
+        let total = fill_offsets(&mut offsets, &chunks, 4, |c| c.as_slice(), |c| totals[c]);
+        let mut want = vec![0];
+        for &c in chunks.iter().flatten() {
+            want.push(want.last().unwrap() + c);
+        }
+        assert_eq!(offsets, want);
+        assert_eq!(total, 34);
     }
 }

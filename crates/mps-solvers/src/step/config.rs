@@ -157,14 +157,15 @@ impl<const D: usize> StepConfig<D> {
     }
 }
 
-/// The highest speed of the fluid particles of `p` (m/s).
+/// The highest speed of the fluid particles of `p` (m/s), in parallel (a maximum does not
+/// depend on the order it is taken in; `f64::max` passes over NaN in any order).
 fn max_fluid_speed<const D: usize>(p: &Particles<D>) -> f64 {
     p.velocity
-        .iter()
-        .zip(&p.kind)
+        .par_iter()
+        .zip(p.kind.par_iter())
         .filter(|(_, k)| **k == ParticleKind::Fluid)
         .map(|(u, _)| u.norm())
-        .fold(0.0, f64::max)
+        .reduce(|| 0.0, f64::max)
 }
 
 impl<const D: usize> StepConfig<D> {
