@@ -114,6 +114,8 @@ struct Options {
     threads: Vec<usize>,
     sizes: Vec<(Option<String>, f64)>,
     write: Option<String>,
+    /// Internal (`--size-point SCENE@MM`): measure one size-sweep point and print it.
+    size_point: Option<(String, f64)>,
 }
 
 fn parse_list<T: std::str::FromStr>(s: &str, what: &str) -> Vec<T> {
@@ -133,6 +135,7 @@ fn options() -> Options {
         threads: vec![1, 2],
         sizes: Vec::new(),
         write: None,
+        size_point: None,
     };
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
@@ -153,6 +156,14 @@ fn options() -> Options {
                     .collect()
             }
             "--write" => o.write = Some(value()),
+            // Internal: one point of the size sweep, run in a child process of its own.
+            "--size-point" => {
+                let v = value();
+                let (scene, mm) = v
+                    .split_once('@')
+                    .unwrap_or_else(|| panic!("--size-point wants SCENE@MM, got `{v}`"));
+                o.size_point = Some((scene.to_string(), parse_list(mm, "--size-point")[0]));
+            }
             other => {
                 panic!("unknown argument `{other}` (see the doc comment of examples/bench_fsw.rs)")
             }
@@ -202,6 +213,62 @@ struct SizePoint {
     ppe_it: f64,
     /// µs per particle-step in the viscous and pressure stages (assembly, set-up, solve).
     us_solves: f64,
+}
+
+impl SizePoint {
+    /// The point as one line of numbers (what a `--size-point` child prints).
+    fn line(&self) -> String {
+        format!(
+            "size-point {} {} {} {} {} {} {} {}",
+            self.spacing_mm,
+            self.particles,
+            self.ms_per_step,
+            self.us_per_particle_step,
+            self.bytes_per_particle,
+            self.visc_it,
+            self.ppe_it,
+            self.us_solves
+        )
+    }
+    fn parse(line: &str) -> Option<Self> {
+        let v: Vec<f64> = line
+            .strip_prefix("size-point ")?
+            .split_whitespace()
+            .map(|x| x.parse().ok())
+            .collect::<Option<_>>()?;
+        (v.len() == 8).then(|| SizePoint {
+            spacing_mm: v[0],
+            particles: v[1] as usize,
+            ms_per_step: v[2],
+            us_per_particle_step: v[3],
+            bytes_per_particle: v[4],
+            visc_it: v[5],
+            ppe_it: v[6],
+            us_solves: v[7],
+        })
+    }
+}
+
+/// One size-sweep point measured in a child process of its own, so that its memory figure is
+/// not hidden by storage that an earlier point freed and the allocator kept resident.
+fn size_point_in_child(path: &str, spacing_mm: f64, threads: usize) -> SizePoint {
+    let exe = std::env::current_exe().expect("path of this benchmark");
+    let out = std::process::Command::new(exe)
+        .args([
+            "--size-point",
+            &format!("{path}@{spacing_mm}"),
+            "--threads",
+            &threads.to_string(),
+        ])
+        .output()
+        .unwrap_or_else(|e| panic!("size point {path}@{spacing_mm}: {e}"));
+    let text = String::from_utf8_lossy(&out.stdout);
+    text.lines().find_map(SizePoint::parse).unwrap_or_else(|| {
+        panic!(
+            "size point {path}@{spacing_mm} failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        )
+    })
 }
 
 fn size_point(path: &str, spacing_mm: f64) -> SizePoint {
@@ -298,6 +365,14 @@ fn spmv_gb_s(a: &CsrMatrix) -> f64 {
 
 fn main() {
     let o = options();
+    let max_threads = o.threads.iter().copied().max().unwrap_or(1);
+    if let Some((path, mm)) = &o.size_point {
+        println!(
+            "{}",
+            pool(max_threads).install(|| size_point(path, *mm)).line()
+        );
+        return;
+    }
     let scene = read_scene(&o.scene, None);
     let warm = 10;
     let mut results = Vec::new();
@@ -355,17 +430,16 @@ fn main() {
             "Results of the last step bitwise identical across thread counts: {same}."
         );
     }
-    let max_threads = o.threads.iter().copied().max().unwrap_or(1);
     if !o.sizes.is_empty() {
         let _ = writeln!(
             md,
-            "\n## Size sweep\n\n`plate.spacing_mm` overridden; {max_threads} thread(s), 2 warm-up and 3 timed steps each. Memory: resident-set growth from before the scene was built to after the timed steps, per particle.\n\n| scene | l0 (mm) | particles | ms per step | µs per particle-step | of which the two solves | the rest | bytes per particle | viscous its | PPE its |\n|---|---|---|---|---|---|---|---|---|---|"
+            "\n## Size sweep\n\n`plate.spacing_mm` overridden; {max_threads} thread(s), 2 warm-up and 3 timed steps each, each size in a process of its own. Memory: resident-set growth of that process from before the scene was built to after the timed steps, per particle.\n\n| scene | l0 (mm) | particles | ms per step | µs per particle-step | of which the two solves | the rest | bytes per particle | viscous its | PPE its |\n|---|---|---|---|---|---|---|---|---|---|"
         );
         let mut points = Vec::new();
         for (path, s) in &o.sizes {
             let path = path.as_deref().unwrap_or(&o.scene);
             let s = *s;
-            let p = pool(max_threads).install(|| size_point(path, s));
+            let p = size_point_in_child(path, s, max_threads);
             eprintln!(
                 "l0 {s} mm: {} particles, {:.2} us per particle-step",
                 p.particles, p.us_per_particle_step
