@@ -7,7 +7,9 @@
 //! - energy closure: `omega M` and the viscous dissipation `sum 3 eta epsdot^2 V` agree within
 //!   5 % in that steady flow, and the plastic heat is 0.9 of the dissipation;
 //! - thread: the net axial mass flux along a 3-D probe has the sign the thread direction sets
-//!   and (almost) vanishes with zero pitch.
+//!   and (almost) vanishes with zero pitch;
+//! - plan view: the 2-D slice closes its energy balance within 5 % on the strain rate of the
+//!   viscous prediction `u*`, while the strain rate of the corrected velocity overshoots it.
 
 use mps_fsw::fsw_case::*;
 use mps_fsw::materials::{ConstantViscosity, HeatGeneration};
@@ -139,6 +141,20 @@ fn circular_couette(form: ViscousForm) -> CouetteFigures {
     assert!(r.interface_dissipation > 0.0 && r.interface_dissipation < 0.1 * r.dissipation);
     // 90 % of the dissipation is released as heat.
     assert!((r.plastic_heat - 0.9 * r.dissipation).abs() < 1e-9 * r.dissipation);
+    // In this steady flow the pressure correction is small: the dissipation of the prediction
+    // `u*` agrees with that of `u^{k+1}`.
+    let pred = r
+        .prediction_dissipation
+        .expect("energy audit on by default");
+    eprintln!(
+        "circular Couette ({form:?}): dissipation of u* / of u^k+1 = {:.5}",
+        pred / r.dissipation
+    );
+    assert!(
+        (pred / r.dissipation - 1.0).abs() < 0.01,
+        "prediction {pred:.4e} against {:.4e} W/m",
+        r.dissipation
+    );
     CouetteFigures {
         l2,
         torque_error: r.loads.torque / m_exact - 1.0,
@@ -333,4 +349,34 @@ fn the_normalised_plastic_heat_follows_the_viscous_dissipation_the_continuum_sou
     );
     assert!((normalised - 1.0).abs() < 0.02, "normalised {normalised}");
     assert!(continuum < 0.9, "continuum {continuum}");
+}
+
+/// The plan view (`scenes/plan_view.toml`, 6 144 particles at `l0 = 0.25 mm`), steps 201 to
+/// 400: the strain-rate dissipation of the corrected velocity `u^{k+1}` exceeds `omega M` by
+/// about 20 % (the pressure correction's particle-scale roughness), while that of the viscous
+/// prediction `u*` closes the balance within 5 % (docs/fsw.md, "The reduced default scene and
+/// the plan view").
+#[test]
+fn the_plan_view_closes_its_energy_balance_on_the_viscous_prediction() {
+    let scene = SceneConfig::parse(crate::common::PLAN, "plan_view")
+        .unwrap()
+        .validate("plan_view")
+        .unwrap();
+    let mut sim = plan_view_simulation(&scene).unwrap();
+    let omega = sim.motion().omega();
+    let (mut power, mut corrected, mut predicted) = (0.0, 0.0, 0.0);
+    for step in 1..=400 {
+        let r = sim.step().unwrap();
+        if step > 200 && step % 10 == 0 {
+            power += omega * r.loads.torque;
+            corrected += r.dissipation;
+            predicted += r
+                .prediction_dissipation
+                .expect("energy audit on by default");
+        }
+    }
+    let (c, p) = (corrected / power, predicted / power);
+    eprintln!("plan view, steps 201-400: dissipation / omega M {c:.3} (u^k+1), {p:.3} (u*)");
+    assert!((p - 1.0).abs() < 0.05, "prediction: {p}");
+    assert!(c > p + 0.05, "corrected {c} against prediction {p}");
 }

@@ -223,6 +223,7 @@ impl<'a, const D: usize> Driver<'a, D> {
                     r.mps.viscous.wall_power * sim.particle_volume(),
                     r.mps.viscous.damping_per_mass * sim.particle_mass(),
                     r.mps.correction_power,
+                    r.prediction_dissipation.unwrap_or(f64::NAN),
                     r.mps.seconds + r.heat.map_or(0.0, |h| h.seconds),
                 ];
                 let diagnostics = self.diagnostics.measure(sim).row(D);

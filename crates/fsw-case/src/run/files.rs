@@ -186,6 +186,10 @@ pub(super) fn write_series_plot(
                 line("omega_times_torque_W", "omega M"),
                 line("viscous_dissipation_W", "dissipation (strain rate)"),
                 line("pair_dissipation_W", "dissipation (the step's pair forces)"),
+                line(
+                    "prediction_dissipation_W",
+                    "dissipation (strain rate of u*)",
+                ),
                 line("plastic_heat_W", "plastic heat"),
                 line("heat_into_tool_W", "conducted into the tool"),
                 line("tool_contact_heat_W", "contact heat in the tool"),

@@ -103,9 +103,12 @@ impl RunError {
 /// [`mps_solvers::ViscousStats::wall_power`] times `l0^D`), `viscous_damping_W` (backward
 /// Euler's own dissipation, [`mps_solvers::ViscousStats::damping_per_mass`] times the particle
 /// mass) and `correction_power_W` (the kinetic energy the pressure correction added per
-/// second, [`mps_solvers::StepReport::correction_power`]).
+/// second, [`mps_solvers::StepReport::correction_power`]), then
+/// `prediction_dissipation_W`, the strain-rate dissipation of the prediction `u*`
+/// ([`FswStepReport::prediction_dissipation`](crate::simulation::FswStepReport::prediction_dissipation),
+/// NaN where it was not computed).
 /// `step_seconds` (wall-clock) stays the last column.
-pub const SERIES_COLUMNS: [&str; 32] = [
+pub const SERIES_COLUMNS: [&str; 33] = [
     "time_s",
     "peak_temperature_K",
     "mean_temperature_under_shoulder_K",
@@ -137,6 +140,7 @@ pub const SERIES_COLUMNS: [&str; 32] = [
     "viscous_wall_power_W",
     "viscous_damping_W",
     "correction_power_W",
+    "prediction_dissipation_W",
     "step_seconds",
 ];
 

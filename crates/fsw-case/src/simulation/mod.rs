@@ -54,6 +54,7 @@ mod loads;
 mod physics;
 mod report;
 pub mod state;
+mod strain;
 pub mod surface;
 
 pub use error::SimError;
@@ -63,16 +64,14 @@ pub use loads::{EnergyTotals, ToolLoads};
 pub use physics::{default_regularisation, FswPhysics, FswPressureSource, PlasticHeatSource};
 pub use report::{FswStageSeconds, FswStepReport};
 pub use state::{NonFiniteValue, SimulationState};
+use strain::PredictionScratch;
 pub use surface::{Disc, SurfaceDistance};
 
 use crate::error::FswError;
 use crate::material::FswMaterials;
 use crate::motion::ToolMotion;
 use crate::scene::{JointSide, ParticleRole, Scene};
-use mps_kernels::{
-    equivalent_strain_rates, velocity_gradient_where, CorrectedGradient, InverseDistance,
-    MinimumValue, StandardGradient,
-};
+use mps_kernels::{InverseDistance, MinimumValue, StandardGradient};
 use mps_solvers::heat::{HeatSettings, HeatSolver, ThermalParticles};
 use mps_solvers::linear::{make_solver, LinearSolver, SolverSettings};
 use mps_solvers::CarriedFields;
@@ -81,7 +80,6 @@ use mps_solvers::{
     TimeStepControl,
 };
 use nalgebra::{SMatrix, SVector};
-use rayon::prelude::*;
 
 type Step<const D: usize> = SemiImplicitStep<
     D,
@@ -126,6 +124,9 @@ pub struct FswSimulation<const D: usize> {
     epsdot: Vec<f64>,
     grad: Vec<SMatrix<f64, D, D>>,
     share: Vec<f64>,
+    /// Scratch of [`prediction_dissipation`](Self::prediction_dissipation): the prediction
+    /// `u*`, its velocity gradient and its strain rate.
+    prediction: PredictionScratch<D>,
     /// The buffers of [`PlasticHeatSource::Normalised`].
     pair_heat: heat::PairHeat<D>,
     /// The per-particle rows of the stress-based tool loads, kept between steps.
@@ -289,6 +290,7 @@ impl<const D: usize> FswSimulation<D> {
             epsdot: vec![0.0; n],
             grad: vec![SMatrix::zeros(); n],
             share: vec![0.0; n],
+            prediction: PredictionScratch::default(),
             pair_heat: heat::PairHeat::default(),
             load_rows: Vec::new(),
             heat,
@@ -398,40 +400,6 @@ impl<const D: usize> FswSimulation<D> {
         (count > 0).then(|| sum / count as f64)
     }
 
-    /// Velocity gradient, equivalent strain rate and viscosity at the current state (one task
-    /// per particle). The gradient is computed on the workpiece and on the fixed particles with
-    /// a workpiece neighbour; the viscosity of the others is read by no pair of the viscous
-    /// solve and their dissipation share is zero, so their gradient is left zero.
-    fn update_viscosity(&mut self) -> Result<(), StepError> {
-        let ctx = self.step.contexts_at(&self.particles.position)?.gradient;
-        let kind = &self.particles.kind;
-        let list = ctx.list();
-        let fluid = |i: usize| kind[i] == ParticleKind::Fluid;
-        let needed = |i: usize| fluid(i) || list.neighbors(i).iter().any(|&j| fluid(j as usize));
-        velocity_gradient_where(
-            &ctx,
-            &CorrectedGradient,
-            &self.particles.velocity,
-            needed,
-            &mut self.grad,
-        )?;
-        equivalent_strain_rates(&self.grad, &mut self.epsdot)?;
-        let model = &self.materials.viscosity;
-        let (eps, temp) = (&self.epsdot, &self.temperature);
-        let eta = &mut self.step.viscous.eta;
-        eta.par_iter_mut()
-            .enumerate()
-            .for_each(|(i, e)| *e = model.eta(eps[i], temp[i]));
-        if let Some(i) = eta.iter().position(|e| !(e.is_finite() && *e > 0.0)) {
-            return Err(StepError::NonFinite {
-                step: Some(self.step.steps()),
-                particle: i,
-                quantity: "viscosity",
-            });
-        }
-        Ok(())
-    }
-
     /// Advances the simulation by one step (see the [module docs](self)). On error the state is
     /// partly updated and should be discarded.
     pub fn step(&mut self) -> Result<FswStepReport, SimError> {
@@ -466,6 +434,11 @@ impl<const D: usize> FswSimulation<D> {
                 interface_dissipation += phi;
             }
         }
+        let prediction_dissipation = if self.step.viscous.energy_audit {
+            self.prediction_dissipation().map_err(step_err)?
+        } else {
+            None
+        };
         let t2 = std::time::Instant::now();
         let loads = self.tool_loads().map_err(step_err)?;
         let t3 = std::time::Instant::now();
@@ -500,6 +473,7 @@ impl<const D: usize> FswSimulation<D> {
             loads,
             dissipation,
             interface_dissipation,
+            prediction_dissipation,
             plastic_heat,
             heat_into_tool,
             tool_contact_heat,

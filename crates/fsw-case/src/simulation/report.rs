@@ -20,6 +20,12 @@ pub struct FswStepReport {
     pub dissipation: f64,
     /// The first wall layer's share of [`dissipation`](Self::dissipation) (W).
     pub interface_dissipation: f64,
+    /// [`dissipation`](Self::dissipation) with the strain rate of the viscous prediction `u*`
+    /// instead of that of `u^{k+1}` (W): computed on the steps with the energy audit on
+    /// ([`FswSimulation::set_energy_audit`](crate::simulation::FswSimulation::set_energy_audit)),
+    /// `None` on the others. In the 2-D plan view it closes the balance with `omega M` that
+    /// `dissipation` misses by about 20 % (docs/fsw.md).
+    pub prediction_dissipation: Option<f64>,
     /// Plastic heat released `sum_i Q_i V` (W; 0 with heat off).
     pub plastic_heat: f64,
     /// Conduction from the workpiece into the tool `sum_{i tool, j not} a_ij (T_j - T_i) V` (W).
