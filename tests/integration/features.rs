@@ -501,3 +501,48 @@ fn every_scene_file_validates() {
     }
     assert!(seen >= 9, "{seen} scene files");
 }
+
+/// `DiagnosticProbe::near_axis` on the plan view's initial lattice: no void within two probe
+/// radii, about `pi (4 R^2 - R^2) / l0^2` workpiece cells there, and a removed 1 mm square of
+/// workpiece counted as voids and holes against the same cells.
+#[test]
+fn voids_near_the_axis_are_counted_against_the_workpiece_cells_there() {
+    use mps_fsw::fsw_case::diagnostics::DiagnosticProbe;
+    let scene = validated(crate::common::PLAN);
+    let sim = plan_view_simulation(&scene).unwrap();
+    let probe = DiagnosticProbe::<2>::for_scene(&scene).unwrap();
+    let r = scene.tool.probe.radius_at(0.0);
+    let (p, t, motion) = (sim.particles(), sim.time(), sim.motion());
+    let wp: Vec<bool> = sim
+        .roles()
+        .iter()
+        .map(|r| *r == ParticleRole::Workpiece)
+        .collect();
+    let c = probe.continuum(&p.position, &wp, motion, t);
+    let full = probe.near_axis(&c, motion, t, 2.0 * r);
+    assert_eq!((full.voids, full.holes), (0, 0));
+    let l0 = scene.plate.spacing;
+    let annulus = std::f64::consts::PI * 3.0 * r * r / (l0 * l0);
+    assert!(
+        (full.cells as f64 / annulus - 1.0).abs() < 0.1,
+        "{} cells against {annulus:.0}",
+        full.cells
+    );
+    // A 1 mm square of workpiece 1.5 R ahead of the axis taken out.
+    let o = motion.origin(t);
+    let inside = |i: usize| {
+        let x = p.position[i];
+        wp[i] && (x.x - (o.x + 1.5 * r)).abs() < 0.5e-3 && (x.y - o.y).abs() < 0.5e-3
+    };
+    let keep: Vec<usize> = (0..p.len()).filter(|&i| !inside(i)).collect();
+    let removed = p.len() - keep.len();
+    assert_eq!(removed, 16, "4 x 4 cells of 0.25 mm");
+    let pos: Vec<_> = keep.iter().map(|&i| p.position[i]).collect();
+    let wp2: Vec<bool> = keep.iter().map(|&i| wp[i]).collect();
+    let near = probe.near_axis(&probe.continuum(&pos, &wp2, motion, t), motion, t, 2.0 * r);
+    assert_eq!(near.cells, full.cells);
+    assert_eq!(near.voids, removed);
+    // Each empty cell's centre lies a whole l0 from the nearest particle left: all are holes.
+    assert_eq!(near.holes, removed);
+    assert!((near.void_share() - removed as f64 / full.cells as f64).abs() < 1e-12);
+}

@@ -135,6 +135,32 @@ pub struct Continuum<const D: usize> {
     pub weld_length: f64,
 }
 
+/// The void and hole cells near the tool axis ([`DiagnosticProbe::near_axis`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NearAxis {
+    /// The radius around the axis (m).
+    pub radius: f64,
+    /// Envelope cells within the radius and off the tool.
+    pub cells: usize,
+    /// Void cells among them.
+    pub voids: usize,
+    /// Hole cells among them.
+    pub holes: usize,
+    /// Volume of one cell (m^D).
+    pub cell_volume: f64,
+}
+
+impl NearAxis {
+    /// Void volume over the workpiece volume within the radius (0 to 1).
+    pub fn void_share(&self) -> f64 {
+        self.voids as f64 / self.cells.max(1) as f64
+    }
+    /// Hole volume over the workpiece volume within the radius (0 to 1).
+    pub fn hole_share(&self) -> f64 {
+        self.holes as f64 / self.cells.max(1) as f64
+    }
+}
+
 /// What the diagnostics of a run need from its scene: the envelope, the tool's surface, the
 /// shoulder and probe radii, the effective radius and `n0` of the number density.
 #[derive(Debug)]
@@ -214,10 +240,7 @@ impl<const D: usize> DiagnosticProbe<D> {
         motion: &ToolMotion,
         t: f64,
     ) -> Continuum<D> {
-        let l0 = self.envelope.l0;
-        let near_tool = |x: &SVector<f64, D>| {
-            self.tool.distance(&motion.to_tool(&lift(x), t)) < 0.5 * l0 * (1.0 + 1e-9)
-        };
+        let near_tool = |x: &SVector<f64, D>| self.near_tool(x, motion, t);
         let voids = void_cells(&self.envelope, positions, workpiece, &near_tool);
         let holes = hole_cells(&self.envelope, positions, &voids);
         let start = motion.origin(0.0);
@@ -232,6 +255,51 @@ impl<const D: usize> DiagnosticProbe<D> {
             weld_length: (trailing - start.x).max(0.0),
             voids,
             holes,
+        }
+    }
+
+    /// Whether `x` (m) lies inside the tool at time `t` of `motion` or within `l0 / 2` of its
+    /// surface: the cells no void is counted in (module docs).
+    fn near_tool(&self, x: &SVector<f64, D>, motion: &ToolMotion, t: f64) -> bool {
+        self.tool.distance(&motion.to_tool(&lift(x), t)) < 0.5 * self.envelope.l0 * (1.0 + 1e-9)
+    }
+
+    /// The void and hole cells of `c` whose centre lies within `radius` (m) of the tool axis
+    /// at time `t` of `motion` (the horizontal distance from the axis's point on the plate,
+    /// [`ToolMotion::origin`]), against the envelope's cells there that are off the tool: the
+    /// workpiece volume near the probe that a void could occupy (the plan-view check
+    /// takes `radius` = two probe radii).
+    pub fn near_axis(
+        &self,
+        c: &Continuum<D>,
+        motion: &ToolMotion,
+        t: f64,
+        radius: f64,
+    ) -> NearAxis {
+        let o = motion.origin(t);
+        let env = &self.envelope;
+        let within = |cell: &[usize; D]| {
+            let x = env.centre(cell);
+            (x[0] - o.x).powi(2) + (x[1] - o.y).powi(2) <= radius * radius
+        };
+        let mut cells = 0;
+        let mut cell = [0usize; D];
+        for idx in 0..env.len() {
+            let mut rem = idx;
+            for (k, ck) in cell.iter_mut().enumerate() {
+                *ck = rem % env.cells[k];
+                rem /= env.cells[k];
+            }
+            if within(&cell) && !self.near_tool(&env.centre(&cell), motion, t) {
+                cells += 1;
+            }
+        }
+        NearAxis {
+            radius,
+            cells,
+            voids: c.voids.iter().filter(|v| within(v)).count(),
+            holes: c.holes.iter().filter(|v| within(v)).count(),
+            cell_volume: env.cell_volume(),
         }
     }
 
