@@ -86,7 +86,8 @@ pub(super) struct PredictionScratch<const D: usize> {
 /// The corrected velocity gradient of `u` (1/s) at the particles' current positions, on the
 /// workpiece and on the fixed particles with a workpiece neighbour (zero elsewhere: no pair of
 /// the viscous solve reads the viscosity there, and their dissipation share is zero), on the
-/// step's neighbour list (updated for those positions first).
+/// step's neighbour list, which must already be the one of those positions
+/// ([`StepError::InvalidInput`] otherwise, from `contexts_at`).
 fn velocity_gradient_of<const D: usize>(
     step: &Step<D>,
     particles: &Particles<D>,
