@@ -347,8 +347,10 @@ impl<const D: usize> FswSimulation<D> {
     /// Whether the following steps compute the viscous solve's energy audit
     /// ([`mps_solvers::ViscousStats::pair_dissipation`] and
     /// [`wall_power`](mps_solvers::ViscousStats::wall_power), one more pass over the pairs:
-    /// about 4 % of a Model 1 step). On from [`new`](Self::new); the run driver turns it on
-    /// only for the steps whose figures it records.
+    /// about 4 % of a Model 1 step) and the dissipation of the prediction
+    /// ([`FswStepReport::prediction_dissipation`], one more velocity-gradient pass). On from
+    /// [`new`](Self::new); the run driver turns it on only for the steps whose figures it
+    /// records.
     pub fn set_energy_audit(&mut self, on: bool) {
         self.step.viscous.energy_audit = on;
     }
