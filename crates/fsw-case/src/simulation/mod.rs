@@ -13,7 +13,7 @@
 //!    gradient; the tool particles are walls with the prescribed velocity of
 //!    [`ToolKinematics`] (rigid motion plus the thread velocity on the probe's lateral face)
 //!    and move by the exact rigid motion; the plate's edges are walls at rest (clamped);
-//! 2. the velocity gradient `L_i` at the new positions ([`CorrectedGradient`]), the equivalent
+//! 2. the velocity gradient `L_i` at the new positions ([`CorrectedGradient`](mps_kernels::CorrectedGradient)), the equivalent
 //!    strain rate `epsdot_i = sqrt(2/3 D:D)` with `D = (L + L^T)/2`, and the viscosity
 //!    `eta_i^{k+1} = eta(epsdot_i, T_i^k)` of the flow-stress law ([`ViscosityModel`](materials::ViscosityModel);
 //!    Sellars–Tegart `eta = sigma / (3 epsdot)` for the paper's case) on every particle (fluid
