@@ -154,7 +154,7 @@ impl<const D: usize> GradientScheme<D> for StandardGradient {
     ) -> SMatrix<f64, D, D> {
         standard_sums(ctx, i, u).0
     }
-    /// The diagonal of [`standard_sums`]' `A` only (`D` products per pair instead of `2 D^2`),
+    /// The diagonal of `standard_sums`' `A` only (`D` products per pair instead of `2 D^2`),
     /// summed in the order of `trace`: bitwise the trace of the full tensor.
     fn divergence_at<W: WeightFunction>(
         &self,

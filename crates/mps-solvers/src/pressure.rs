@@ -202,7 +202,7 @@ pub struct PressureSettings {
     /// ([`StepConfig::preconditioner_steps`](crate::StepConfig::preconditioner_steps) `> 1`):
     /// the non-dummy surface particles whose number density is at least this ratio times `n0`
     /// are numbered with a held row (`P = 0` exactly, see
-    /// [`assemble_stencil`](crate::linear::assemble_stencil)); a particle that leaves the
+    /// [`assemble_stencil`]); a particle that leaves the
     /// surface while not numbered forces a new set-up. `None`: only the unknowns are numbered,
     /// and any change of the surface forces a new set-up. Default `Some(0.9)` (`beta = 0.97` is
     /// the usual surface threshold). The solution does not depend on it beyond the solver
