@@ -121,7 +121,7 @@ impl<const D: usize> Envelope<D> {
         idx
     }
     /// The cell of linear index `idx`.
-    fn unlinear(&self, mut idx: usize) -> [usize; D] {
+    pub(super) fn unlinear(&self, mut idx: usize) -> [usize; D] {
         let mut c = [0usize; D];
         for (ck, &n) in c.iter_mut().zip(&self.cells) {
             *ck = idx % n;

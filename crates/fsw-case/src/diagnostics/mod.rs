@@ -282,18 +282,10 @@ impl<const D: usize> DiagnosticProbe<D> {
             let x = env.centre(cell);
             (x[0] - o.x).powi(2) + (x[1] - o.y).powi(2) <= radius * radius
         };
-        let mut cells = 0;
-        let mut cell = [0usize; D];
-        for idx in 0..env.len() {
-            let mut rem = idx;
-            for (k, ck) in cell.iter_mut().enumerate() {
-                *ck = rem % env.cells[k];
-                rem /= env.cells[k];
-            }
-            if within(&cell) && !self.near_tool(&env.centre(&cell), motion, t) {
-                cells += 1;
-            }
-        }
+        let cells = (0..env.len())
+            .map(|idx| env.unlinear(idx))
+            .filter(|c| within(c) && !self.near_tool(&env.centre(c), motion, t))
+            .count();
         NearAxis {
             radius,
             cells,

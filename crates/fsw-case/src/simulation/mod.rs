@@ -430,7 +430,7 @@ impl<const D: usize> FswSimulation<D> {
         let (mut dissipation, mut interface_dissipation) = (0.0, 0.0);
         let eta = &self.step.viscous.eta;
         for (i, &e) in eta.iter().enumerate() {
-            let phi = self.share[i] * 3.0 * e * self.epsdot[i] * self.epsdot[i] * vol;
+            let phi = strain::cell_dissipation(self.share[i], e, self.epsdot[i], vol);
             dissipation += phi;
             if self.particles.kind[i] != ParticleKind::Fluid {
                 interface_dissipation += phi;

@@ -69,7 +69,7 @@ impl<const D: usize> FswSimulation<D> {
         let eta = &self.step.viscous.eta;
         Ok(Some(
             (0..n)
-                .map(|i| self.share[i] * 3.0 * eta[i] * scratch.epsdot[i] * scratch.epsdot[i] * vol)
+                .map(|i| cell_dissipation(self.share[i], eta[i], scratch.epsdot[i], vol))
                 .sum(),
         ))
     }
@@ -101,4 +101,12 @@ fn velocity_gradient_of<const D: usize>(
     let needed = |i: usize| fluid(i) || list.neighbors(i).iter().any(|&j| fluid(j as usize));
     velocity_gradient_where(&ctx, &CorrectedGradient, u, needed, out)?;
     Ok(())
+}
+
+/// The dissipation `s 3 eta epsdot^2 V` (W) of one particle's cell: share `s` (1 on the
+/// workpiece, 1/2 on the first wall layer), dynamic viscosity `eta` (Pa s), equivalent strain
+/// rate `epsdot` (1/s), cell volume `vol` (m^D). One expression for the step's dissipation and
+/// that of the prediction, so both round alike.
+pub(super) fn cell_dissipation(s: f64, eta: f64, epsdot: f64, vol: f64) -> f64 {
+    s * 3.0 * eta * epsdot * epsdot * vol
 }
