@@ -48,7 +48,7 @@ impl Stages {
         self.loads += r.stages.loads;
         self.heat += r.stages.heat;
         self.visc_it += r.mps.viscous.iterations.iter().sum::<usize>() as f64;
-        self.ppe_it += r.mps.pressure.iterations as f64;
+        self.ppe_it += r.mps.pressure_iterations() as f64;
         self.rebuilds += r.mps.rebuilds as f64;
         self.visc_setup += r.mps.viscous.setup_seconds;
         self.ppe_assembly += r.mps.pressure.assemble_seconds;

@@ -270,7 +270,10 @@ fn thread_drives_axial_flow_with_the_sign_of_its_direction() {
     );
     assert!(tip < 0.0, "{tip}");
     assert!(shoulder > 0.0, "{shoulder}");
-    assert!(none.abs() < 0.05 * tip.abs().min(shoulder.abs()), "{none}");
+    // Without pitch what is left is the turning shoulder's own start-up pumping: 8.8 % of the
+    // threaded flux with the split projection (3.5 % with the mixed source, whose density
+    // term also acted on the velocities; it grows with the steps under both, docs/fsw.md).
+    assert!(none.abs() < 0.1 * tip.abs().min(shoulder.abs()), "{none}");
 }
 
 /// Heat lost (W) through air and backing plate after a few heated steps of the small 3-D tool.
@@ -351,32 +354,108 @@ fn the_normalised_plastic_heat_follows_the_viscous_dissipation_the_continuum_sou
     assert!(continuum < 0.9, "continuum {continuum}");
 }
 
-/// The plan view (`scenes/plan_view.toml`, 6 144 particles at `l0 = 0.25 mm`), steps 201 to
-/// 400: the strain-rate dissipation of the corrected velocity `u^{k+1}` exceeds `omega M` by
-/// about 20 % (the pressure correction's particle-scale roughness), while that of the viscous
-/// prediction `u*` closes the balance within 5 % (docs/fsw.md, "The reduced default scene and
-/// the plan view").
-#[test]
-fn the_plan_view_closes_its_energy_balance_on_the_viscous_prediction() {
-    let scene = SceneConfig::parse(crate::common::PLAN, "plan_view")
+/// What the plan view (`scenes/plan_view.toml`, 6 144 particles at `l0 = 0.25 mm`) gives over
+/// `steps` steps with the pressure source `source` (the scene's default for `None`).
+struct PlanViewContinuum {
+    /// Largest share of the hole cells among the envelope's cells within two probe radii of
+    /// the axis, over the outputs every 100 steps.
+    max_hole_share: f64,
+    /// Largest low-density share over the same outputs.
+    max_low_density: f64,
+    /// Strain-rate dissipation of `u^{k+1}` over `omega M`, every 10th step of the second half.
+    corrected: f64,
+    /// The same for the viscous prediction `u*`.
+    predicted: f64,
+    /// Pair dissipation of the viscous solve over `omega M`, on the same steps.
+    pair: f64,
+}
+
+fn plan_view_continuum(source: Option<FswPressureSource>, steps: usize) -> PlanViewContinuum {
+    use mps_fsw::fsw_case::diagnostics::DiagnosticProbe;
+    let mut scene = SceneConfig::parse(crate::common::PLAN, "plan_view")
         .unwrap()
         .validate("plan_view")
         .unwrap();
+    if let Some(s) = source {
+        scene.physics.pressure_source = s;
+    }
     let mut sim = plan_view_simulation(&scene).unwrap();
+    let probe = DiagnosticProbe::<2>::for_scene(&scene).unwrap();
+    let radius = 2.0 * scene.tool.probe.radius_at(0.0);
     let omega = sim.motion().omega();
-    let (mut power, mut corrected, mut predicted) = (0.0, 0.0, 0.0);
-    for step in 1..=400 {
+    let volume = sim.particle_volume();
+    let (mut power, mut corrected, mut predicted, mut pair) = (0.0, 0.0, 0.0, 0.0);
+    let (mut max_hole_share, mut max_low_density) = (0.0f64, 0.0f64);
+    for step in 1..=steps {
         let r = sim.step().unwrap();
-        if step > 200 && step % 10 == 0 {
+        if step > steps / 2 && step % 10 == 0 {
             power += omega * r.loads.torque;
             corrected += r.dissipation;
             predicted += r
                 .prediction_dissipation
                 .expect("energy audit on by default");
+            pair += r.mps.viscous.pair_dissipation * volume;
+        }
+        if step % 100 == 0 {
+            let workpiece: Vec<bool> = sim
+                .roles()
+                .iter()
+                .map(|r| *r == ParticleRole::Workpiece)
+                .collect();
+            let t = sim.time();
+            let c = probe.continuum(&sim.particles().position, &workpiece, sim.motion(), t);
+            let near = probe.near_axis(&c, sim.motion(), t, radius);
+            max_hole_share = max_hole_share.max(near.hole_share());
+            max_low_density = max_low_density.max(probe.measure(&sim).low_density_share);
         }
     }
-    let (c, p) = (corrected / power, predicted / power);
-    eprintln!("plan view, steps 201-400: dissipation / omega M {c:.3} (u^k+1), {p:.3} (u*)");
-    assert!((p - 1.0).abs() < 0.05, "prediction: {p}");
-    assert!(c > p + 0.05, "corrected {c} against prediction {p}");
+    PlanViewContinuum {
+        max_hole_share,
+        max_low_density,
+        corrected: corrected / power,
+        predicted: predicted / power,
+        pair: pair / power,
+    }
+}
+
+/// The plan view to 1 000 steps (0.1 s) with the split projection, the default: no hole cell
+/// within two probe radii of the axis at any output (the issue's bar: 0.5 % of the cells), a
+/// low-density share below 1 %. The former default, the mixed source with `gamma = 0.01`, opens
+/// holes at the probe's trailing edge there (1.68 % of the cells at step 600). The energy
+/// balance over steps 501 to 1 000 (docs/fsw.md, "The split projection"): the pair dissipation
+/// of the viscous solve within 5 % of `omega M`; the strain-rate dissipation of the viscous
+/// prediction `u*` about 7 % above it, that of `u^{k+1}` about 20 % (the correction's
+/// particle-scale roughness).
+#[test]
+fn the_plan_view_stays_a_continuum_near_the_probe_with_the_split_projection() {
+    use mps_fsw::mps_solvers::MixedSource;
+    let split = plan_view_continuum(None, 1000);
+    eprintln!(
+        "plan view, split projection, 1000 steps: hole share within 2 R at most {:.2} %, \
+         low-density share at most {:.2} %; steps 501-1000: dissipation / omega M {:.3} \
+         (u^k+1), {:.3} (u*), pair {:.3}",
+        100.0 * split.max_hole_share,
+        100.0 * split.max_low_density,
+        split.corrected,
+        split.predicted,
+        split.pair
+    );
+    assert_eq!(split.max_hole_share, 0.0);
+    assert!(split.max_low_density < 0.01, "{}", split.max_low_density);
+    assert!((split.pair - 1.0).abs() < 0.05, "pair: {}", split.pair);
+    assert!(
+        (split.predicted - 1.0).abs() < 0.1,
+        "prediction: {}",
+        split.predicted
+    );
+    assert!(split.corrected > split.predicted + 0.05, "corrected");
+    let mixed = plan_view_continuum(
+        Some(FswPressureSource::Mixed(MixedSource { relaxation: 0.01 })),
+        600,
+    );
+    eprintln!(
+        "plan view, mixed source gamma = 0.01, 600 steps: hole share within 2 R at most {:.2} %",
+        100.0 * mixed.max_hole_share
+    );
+    assert!(mixed.max_hole_share > 0.005, "{}", mixed.max_hole_share);
 }

@@ -63,7 +63,7 @@ pub use linear::SolverKind;
 pub use particles::{ParticleKind, Particles};
 pub use pressure::{
     MixedSource, NumberDensitySource, PressureSettings, PressureSource, PressureStats,
-    PressureSystem, SourceInput, VelocityDivergenceSource,
+    PressureSystem, SourceInput, SplitSource, VelocityDivergenceSource,
 };
 pub use regularisation::{
     CarriedFields, Collision, NoRegularisation, ParticleRegularisation, ParticleShifting,

@@ -10,11 +10,14 @@
 //!    [`Collision`]);
 //! 5. number density `n*` (dummies included), free-surface detection ([`SurfaceDetection`]);
 //! 6. pressure Poisson equation with the chosen [`PressureSource`] ([`PressureSystem`]),
-//!    warm-started from the previous pressure;
+//!    warm-started from the previous pressure (a source that splits the projection,
+//!    [`SplitSource`](crate::SplitSource), solves twice with one matrix and preconditioner:
+//!    the velocities' pressure `P` from its divergence part, then the density part `P_d` of
+//!    the positions' pressure `P^r = P + P_d`);
 //! 7. correction on fluid particles `u' = -(dt/rho) <grad P>` with the chosen
 //!    [`GradientScheme`] ([`MinimumValue`](mps_kernels::MinimumValue) is the usual choice;
 //!    dummy particles are excluded from the gradient), `u^{k+1} = u* + u'`,
-//!    `r^{k+1} = r* + dt u'`;
+//!    `r^{k+1} = r* + dt u'` (split: `r^{k+1} = r* - (dt^2/rho) <grad P^r>`);
 //! 8. the regularisation's second hook (particle shifting, [`ParticleShifting`], which also
 //!    corrects the caller's [`CarriedFields`]), then, in a periodic box
 //!    ([`StepConfig::periodic`]), positions wrapped into the box;
@@ -60,6 +63,7 @@ mod checks;
 mod config;
 mod contexts;
 mod correction;
+mod projection;
 mod report;
 mod resume;
 mod wall_forces;
@@ -71,6 +75,7 @@ pub use config::{DivergenceScheme, StepConfig, TimeStepControl};
 use contexts::contexts_on;
 pub use contexts::StepContexts;
 use correction::CorrectionWork;
+use projection::ProjectionWork;
 pub use report::{StageSeconds, StepReport};
 pub use walls::{set_wall_velocities, SlidingWall, StaticWalls, WallMotion, WallVelocity};
 
@@ -131,6 +136,7 @@ pub struct SemiImplicitStep<const D: usize, W, V, S, G, L, M = StaticWalls> {
     c_laplacian: LatticeConstants,
     neighbors: VerletNeighbors<D>,
     pressure: PressureSystem,
+    projection: ProjectionWork,
     surface: Vec<bool>,
     rho: Vec<f64>,
     fixed: Vec<bool>,
@@ -181,6 +187,7 @@ where
                 Some(b) => VerletNeighbors::new(cutoff, config.skin)?.with_periodic(b)?,
             },
             pressure: PressureSystem::new(config.pressure),
+            projection: ProjectionWork::default(),
             surface: Vec::new(),
             rho: Vec::new(),
             fixed: Vec::new(),
@@ -378,21 +385,31 @@ where
             // No set-up is ever shared: a reserve of held rows would only cost.
             self.pressure.settings.reserve_ratio = None;
         }
-        let pressure = self.pressure.solve(
-            &ctx_l,
-            &p.kind,
-            &self.surface,
+        let split = self.source.splits_projection();
+        let (pressure, position_pressure) = self.projection.solve(
+            &mut self.pressure,
             &self.source,
-            &input,
             &mut self.solver,
+            (&ctx_l, &p.kind, &self.surface, &input),
+            share,
             &mut p.pressure,
         )?;
 
         let t_pressure = Instant::now();
         // 7. correction on fluid particles.
-        self.correction
-            .compute(&ctx_g, &self.gradient, p, -dt / cfg.rho, &self.wall_tally);
-        let correction_power = self.correction.apply(p, dt) * cfg.rho * cfg.l0.powi(D as i32) / dt;
+        self.correction.compute(
+            &ctx_g,
+            &self.gradient,
+            p,
+            -dt / cfg.rho,
+            &self.wall_tally,
+            split.then(|| {
+                self.projection
+                    .position_pressure(&p.pressure, cfg.pressure.clamp_negative)
+            }),
+        );
+        let correction_power =
+            self.correction.apply(p, dt, split) * cfg.rho * cfg.l0.powi(D as i32) / dt;
 
         // 8. regularisation after the correction (shifting), periodic wrap.
         let regularisation = if Regularisation::<D>::acts_after_correction(&cfg.regularisation) {
@@ -456,6 +473,7 @@ where
             collisions: regularisation.collisions,
             regularisation,
             pressure,
+            position_pressure,
             viscous,
             correction_power,
             seconds: secs(start, t_end),

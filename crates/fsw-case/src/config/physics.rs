@@ -98,16 +98,23 @@ impl FswPhysics {
         )?;
         tol("physics.viscous_tolerance", self.viscous_tolerance)?;
         tol("physics.pressure_tolerance", self.pressure_tolerance)?;
+        if let FswPressureSource::Split(s) = self.pressure_source {
+            tol(
+                "physics.pressure_source.density_tolerance",
+                s.density_tolerance,
+            )?;
+        }
         let relaxation = match self.pressure_source {
             FswPressureSource::Mixed(s) => s.relaxation,
             FswPressureSource::NumberDensity(s) => s.relaxation,
+            FswPressureSource::Split(s) => s.relaxation,
         };
         in_range(
             "physics.pressure_source.relaxation",
             relaxation,
             0.0,
             MAX_RELAXATION,
-            "the relaxation gamma of the density term (defaults 0.01 mixed, 1 number density)",
+            "the relaxation gamma of the density term (defaults 0.3 split, 0.01 mixed, 1 number density)",
         )?;
         let k = self.preconditioner_steps;
         if !(1..=MAX_PRECONDITIONER_STEPS).contains(&k) {

@@ -2,7 +2,7 @@
 use super::*;
 use crate::simulation::FswPressureSource;
 use mps_solvers::linear::SolverKind;
-use mps_solvers::NumberDensitySource;
+use mps_solvers::{NumberDensitySource, SplitSource};
 
 const PAPER: &str = include_str!("../../../../scenes/model1_cylindrical.toml");
 
@@ -73,6 +73,22 @@ fn optional_sections_resolve_with_defaults_and_name_bad_keys() {
         s.physics.pressure_source,
         FswPressureSource::NumberDensity(NumberDensitySource { relaxation }) if relaxation == 1.0
     ));
+    let split = format!(
+        "{PAPER}\n[physics]\npressure_source = {{ kind = \"split\", relaxation = 0.2, density_tolerance = 0.05 }}\n"
+    );
+    let s = SceneConfig::parse(&split, "m")
+        .unwrap()
+        .validate("m")
+        .unwrap();
+    assert_eq!(
+        s.physics.pressure_source,
+        FswPressureSource::Split(SplitSource {
+            relaxation: 0.2,
+            density_tolerance: 0.05
+        })
+    );
+    let e = err(&split.replace("0.05", "2.0"));
+    assert!(e.contains("density_tolerance"), "{e}");
     let e = err(&format!("{PAPER}\n[physics]\nheat_source = 1.0\n"));
     assert!(e.contains("heat_source"), "{e}");
     let e = err(&format!("{PAPER}\n[physics]\nre_over_l0 = 10.0\n"));

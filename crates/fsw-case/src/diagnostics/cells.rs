@@ -227,19 +227,30 @@ pub fn hole_cells<const D: usize>(
         .collect()
 }
 
-/// Share of the workpiece particles away from the free surface (3-D: at least `r_e` (m)
-/// below the highest workpiece particle of their column of `env`; 2-D: all) whose number
-/// density is below [`LOW_DENSITY`]` n0`; 0 when there is no such particle.
-pub fn low_density_share<const D: usize>(
+/// The number density of the workpiece away from the free surface ([`interior_density`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InteriorDensity {
+    /// Share of those particles whose number density is below [`LOW_DENSITY`]` n0`.
+    pub low_share: f64,
+    /// Their mean number density in `n0` (above 1: the workpiece is compressed, it holds less
+    /// volume than it started with).
+    pub mean_ratio: f64,
+}
+
+/// The number density of the workpiece particles away from the free surface (3-D: at least
+/// `r_e` (m) below the highest workpiece particle of their column of `env`; 2-D: all): the
+/// share below [`LOW_DENSITY`]` n0` and the mean in `n0`, summed in index order; both 0 when
+/// there is no such particle.
+pub fn interior_density<const D: usize>(
     env: &Envelope<D>,
     positions: &[SVector<f64, D>],
     workpiece: &[bool],
     number_density: &[f64],
     n0: f64,
     r_e: f64,
-) -> f64 {
+) -> InteriorDensity {
     let top = column_tops(env, positions, workpiece);
-    let (mut interior, mut low) = (0usize, 0usize);
+    let (mut interior, mut low, mut sum) = (0usize, 0usize, 0.0);
     for i in 0..positions.len() {
         if !workpiece[i] {
             continue;
@@ -255,11 +266,18 @@ pub fn low_density_share<const D: usize>(
         }
         interior += 1;
         low += usize::from(number_density[i] < LOW_DENSITY * n0);
+        sum += number_density[i] / n0;
     }
     if interior == 0 {
-        0.0
+        InteriorDensity {
+            low_share: 0.0,
+            mean_ratio: 0.0,
+        }
     } else {
-        low as f64 / interior as f64
+        InteriorDensity {
+            low_share: low as f64 / interior as f64,
+            mean_ratio: sum / interior as f64,
+        }
     }
 }
 

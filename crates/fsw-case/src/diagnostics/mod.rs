@@ -22,11 +22,14 @@
 //!   cell centre farther than `0.95 l0` from every particle marks a true hole (a single
 //!   missing particle among regular neighbours is one), one the nearest-particle section
 //!   pictures show white.
-//! - **Low-density share** ([`low_density_share`]): of the workpiece particles away from the
+//! - **Low-density share** ([`interior_density`]): of the workpiece particles away from the
 //!   free surface (3-D: at least `r_e` below the top of their column; 2-D: all), the share
 //!   whose number density `n` of the step's pressure solve (at `r*`, all neighbours counted) is
 //!   below `0.9 n0`. Unlike the step's free-surface flags, which mark a particle next to an
 //!   interior hole as "surface", this counts exactly the particles that border holes.
+//! - **Interior density ratio** ([`interior_density`]): the mean `n / n0` of the same
+//!   particles. Above 1 the workpiece is compressed: a drifting density error lets it hold
+//!   less volume than it started with, and the volume it lost opens as holes elsewhere.
 //! - **Flash volume** ([`flash_volume`]): workpiece particles whose centre lies above the
 //!   plate's initial top surface and horizontally farther than the shoulder radius from the
 //!   tool axis, times `l0^3` (mm^3; 0 in the plan view).
@@ -51,16 +54,18 @@ use nalgebra::{SVector, Vector3};
 mod cells;
 
 pub use cells::{
-    flash_volume, hole_cells, low_density_share, spike_indicator, void_cells, Envelope,
+    flash_volume, hole_cells, interior_density, spike_indicator, void_cells, Envelope,
+    InteriorDensity,
 };
 
 /// Columns the diagnostics add to `series.csv` (after the run driver's own), units in the
 /// names.
-pub const DIAGNOSTIC_COLUMNS: [&str; 7] = [
+pub const DIAGNOSTIC_COLUMNS: [&str; 8] = [
     "void_volume_mm3",
     "hole_volume_mm3",
     "void_behind_probe_mm3_per_mm",
     "low_density_share",
+    "interior_density_ratio",
     "flash_volume_mm3",
     "spike_indicator_K",
     "temperature_p999_K",
@@ -86,6 +91,8 @@ pub struct FswDiagnostics {
     pub weld_length: f64,
     /// Share of non-surface workpiece particles below `0.9 n0`.
     pub low_density_share: f64,
+    /// Mean number density of the non-surface workpiece particles, in `n0`.
+    pub interior_density_ratio: f64,
     /// Flash volume (m^3; 0 in the plan view).
     pub flash_volume: f64,
     /// Highest workpiece temperature minus its 99.9th percentile (K).
@@ -105,13 +112,14 @@ impl FswDiagnostics {
         }
     }
     /// The [`DIAGNOSTIC_COLUMNS`] row (mm-based units as the names say; `D` the dimension).
-    pub fn row(&self, dim: usize) -> [f64; 7] {
+    pub fn row(&self, dim: usize) -> [f64; 8] {
         let mm = |v: f64, power: i32| v * 1e3f64.powi(power);
         [
             mm(self.void_volume, dim as i32),
             mm(self.hole_volume, dim as i32),
             mm(self.void_per_length(), dim as i32 - 1),
             self.low_density_share,
+            self.interior_density_ratio,
             mm(self.flash_volume, 3),
             self.spike,
             self.temperature_p999,
@@ -306,6 +314,14 @@ impl<const D: usize> DiagnosticProbe<D> {
         let l0 = self.envelope.l0;
         let c = self.continuum(&p.position, &workpiece, sim.motion(), sim.time());
         let cell = self.envelope.cell_volume();
+        let interior = interior_density(
+            &self.envelope,
+            &p.position,
+            &workpiece,
+            &p.number_density,
+            self.n0,
+            self.r_e,
+        );
         let (_, p999, spike) = spike_indicator(
             sim.temperature()
                 .iter()
@@ -318,14 +334,8 @@ impl<const D: usize> DiagnosticProbe<D> {
             hole_volume: c.holes.len() as f64 * cell,
             void_behind: c.voids_behind as f64 * cell,
             weld_length: c.weld_length,
-            low_density_share: low_density_share(
-                &self.envelope,
-                &p.position,
-                &workpiece,
-                &p.number_density,
-                self.n0,
-                self.r_e,
-            ),
+            low_density_share: interior.low_share,
+            interior_density_ratio: interior.mean_ratio,
             flash_volume: flash_volume(
                 &p.position,
                 &workpiece,
@@ -359,6 +369,10 @@ pub struct DiagnosticSummary {
     pub final_low_density_share: f64,
     /// Largest low-density share of any output step.
     pub max_low_density_share: f64,
+    /// Interior density ratio at the last output step (`n0`).
+    pub final_interior_density: f64,
+    /// Largest interior density ratio of any output step (`n0`).
+    pub max_interior_density: f64,
     /// Flash volume at the last output step (mm^3).
     pub final_flash: f64,
     /// A plan view's summary: the volumes are areas (mm^2 per mm of depth).
@@ -372,11 +386,12 @@ impl DiagnosticSummary {
         let col = |name: &str| series.column(name).unwrap_or_default();
         let last = |v: &[f64]| v.last().copied().unwrap_or(0.0);
         let max = |v: &[f64]| v.iter().copied().fold(0.0, f64::max);
-        let (void, hole, per, low, flash, spike) = (
+        let (void, hole, per, low, dens, flash, spike) = (
             col("void_volume_mm3"),
             col("hole_volume_mm3"),
             col("void_behind_probe_mm3_per_mm"),
             col("low_density_share"),
+            col("interior_density_ratio"),
             col("flash_volume_mm3"),
             col("spike_indicator_K"),
         );
@@ -389,6 +404,8 @@ impl DiagnosticSummary {
             max_hole: max(&hole),
             final_low_density_share: last(&low),
             max_low_density_share: max(&low),
+            final_interior_density: last(&dens),
+            max_interior_density: max(&dens),
             final_flash: last(&flash),
             plan_view,
         }
@@ -422,6 +439,11 @@ impl std::fmt::Display for DiagnosticSummary {
             "low-density share     {:.2} % at the end (largest {:.2} %) of non-surface workpiece particles below 0.9 n0",
             100.0 * self.final_low_density_share,
             100.0 * self.max_low_density_share
+        )?;
+        writeln!(
+            f,
+            "interior density      {:.5} n0 at the end (largest {:.5}): mean number density of the non-surface workpiece",
+            self.final_interior_density, self.max_interior_density
         )?;
         write!(
             f,

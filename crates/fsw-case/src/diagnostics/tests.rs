@@ -133,6 +133,7 @@ fn plan_view_voids_and_plate_envelope() {
         void_behind: 0.0,
         weld_length: 0.0,
         low_density_share: 0.0,
+        interior_density_ratio: 1.0,
         flash_volume: 0.0,
         spike: 0.0,
         temperature_p999: 293.0,
@@ -158,7 +159,7 @@ fn plan_view_voids_and_plate_envelope() {
 }
 
 #[test]
-fn low_density_share_counts_interior_particles_only() {
+fn interior_density_counts_interior_particles_only() {
     let l0 = 1e-3;
     let env = Envelope::<3>::new(Vector3::zeros(), [4, 4, 6], l0).unwrap();
     let pos = lattice3(&env);
@@ -174,16 +175,23 @@ fn low_density_share_counts_interior_particles_only() {
             n[i] = 0.85 * n0;
         }
     }
-    let share = low_density_share(&env, &pos, &wp, &n, n0, 2.1 * l0);
-    assert!((share - 4.0 / 48.0).abs() < 1e-12, "{share}");
+    let d = interior_density(&env, &pos, &wp, &n, n0, 2.1 * l0);
+    assert!((d.low_share - 4.0 / 48.0).abs() < 1e-12, "{d:?}");
+    // The mean over the same 48: 44 at n0 and 4 at 0.85 n0.
+    assert!(
+        (d.mean_ratio - (44.0 + 4.0 * 0.85) / 48.0).abs() < 1e-12,
+        "{d:?}"
+    );
     // Tool or edge particles do not count.
     let none = vec![false; pos.len()];
-    assert_eq!(low_density_share(&env, &pos, &none, &n, n0, 2.1 * l0), 0.0);
+    let d = interior_density(&env, &pos, &none, &n, n0, 2.1 * l0);
+    assert_eq!((d.low_share, d.mean_ratio), (0.0, 0.0));
     // 2-D: every workpiece particle counts.
     let p2 = vec![Vector2::new(0.5e-3, 0.5e-3), Vector2::new(1.5e-3, 0.5e-3)];
     let e2 = Envelope::<2>::new(Vector2::zeros(), [2, 1], l0).unwrap();
-    let share = low_density_share(&e2, &p2, &[true, true], &[8.0, 10.0], 10.0, 2.1e-3);
-    assert_eq!(share, 0.5);
+    let d = interior_density(&e2, &p2, &[true, true], &[8.0, 12.0], 10.0, 2.1e-3);
+    assert_eq!(d.low_share, 0.5);
+    assert!((d.mean_ratio - 1.0).abs() < 1e-12);
 }
 
 #[test]

@@ -164,7 +164,7 @@ impl<'a, const D: usize> Driver<'a, D> {
             let visc_it: usize = r.mps.viscous.iterations.iter().sum();
             let t = &mut self.tally;
             t.iterations.0 += visc_it as u64;
-            t.iterations.1 += r.mps.pressure.iterations as u64;
+            t.iterations.1 += r.mps.pressure_iterations() as u64;
             // The second half of the run: steps s > total / 2 (the last total - total / 2).
             if s > total / 2 {
                 t.half_sums[0] += r.loads.torque;
@@ -207,7 +207,7 @@ impl<'a, const D: usize> Driver<'a, D> {
                     r.heat_into_tool,
                     r.tool_contact_heat,
                     r.heat_to_air,
-                    r.mps.pressure.iterations as f64,
+                    r.mps.pressure_iterations() as f64,
                     visc_it as f64,
                     sim.motion().phase(sim.time()).code(),
                     shoulder_depth,

@@ -2,30 +2,40 @@
 
 use mps_solvers::heat::TimeScheme;
 use mps_solvers::linear::SolverKind;
-use mps_solvers::{MixedSource, NumberDensitySource, PressureSource, SourceInput, StepError};
+use mps_solvers::{
+    MixedSource, NumberDensitySource, PressureSource, SourceInput, SplitSource, StepError,
+};
 use mps_solvers::{ParticleRegularisation, SurfaceDetection, ViscousForm};
 use serde::{Deserialize, Serialize};
 
 /// The PPE source of an FSW run (docs/theory.md, the projection step). In a scene file:
-/// `pressure_source = { kind = "mixed", relaxation = 0.01 }` or
-/// `{ kind = "number_density", relaxation = 1.0 }` (the relaxation optional, with the defaults
-/// of [`MixedSource`] and [`NumberDensitySource`]).
+/// `pressure_source = { kind = "split", relaxation = 0.3 }` (the default),
+/// `{ kind = "mixed", relaxation = 0.01 }` or `{ kind = "number_density", relaxation = 1.0 }`
+/// (the relaxation optional, with the defaults of [`SplitSource`], [`MixedSource`] and
+/// [`NumberDensitySource`]).
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum FswPressureSource {
     /// Number-density source (Koshizuka & Oka), `b = -gamma (rho/dt^2)(n* - n0)/n0`.
     NumberDensity(NumberDensitySource),
     /// Velocity divergence plus a weak density term (Tanaka & Masunaga 2010),
-    /// `b = (rho/dt) div u* - gamma (rho/dt^2)(n* - n0)/n0`. The default: the number-density
-    /// deficit of the layer below a free surface (0.35 % at `r_e = 2.1 l0` in 3-D) does not
-    /// drive a flow, as it does with the density source (a clamped plate at rest sinks at
-    /// 2.6 mm/s with it at `l0` = 1 mm, `eta` = 1e3 Pa s).
+    /// `b = (rho/dt) div u* - gamma (rho/dt^2)(n* - n0)/n0`: the number-density deficit of the
+    /// layer below a free surface (0.35 % at `r_e = 2.1 l0` in 3-D) does not drive a flow, as
+    /// it does with the density source (a clamped plate at rest sinks at 2.6 mm/s with it at
+    /// `l0` = 1 mm, `eta` = 1e3 Pa s). The default before the split projection: with
+    /// `gamma = 0.01` the density error drifts and holes open behind the probe.
     Mixed(MixedSource),
+    /// The mixed source with the density term on the positions only ([`SplitSource`]: the
+    /// velocity projected with the divergence alone, the positions with the full source, two
+    /// solves sharing matrix and preconditioner). The default, `gamma = 0.3`: it keeps the
+    /// plan view's holes near the probe at 0 where the mixed source left 1.04 % of the cells
+    /// there (docs/fsw.md, "The split projection").
+    Split(SplitSource),
 }
 
 impl Default for FswPressureSource {
     fn default() -> Self {
-        Self::Mixed(MixedSource::default())
+        Self::Split(SplitSource::default())
     }
 }
 
@@ -34,24 +44,44 @@ impl PressureSource for FswPressureSource {
         match self {
             Self::NumberDensity(s) => s.needs_divergence(),
             Self::Mixed(s) => s.needs_divergence(),
+            Self::Split(s) => s.needs_divergence(),
         }
     }
     fn source(&self, i: usize, input: &SourceInput<'_>) -> f64 {
         match self {
             Self::NumberDensity(s) => s.source(i, input),
             Self::Mixed(s) => s.source(i, input),
+            Self::Split(s) => s.source(i, input),
         }
     }
     fn name(&self) -> &'static str {
         match self {
             Self::NumberDensity(s) => s.name(),
             Self::Mixed(s) => s.name(),
+            Self::Split(s) => s.name(),
         }
     }
     fn validate(&self) -> Result<(), StepError> {
         match self {
             Self::NumberDensity(s) => s.validate(),
             Self::Mixed(s) => s.validate(),
+            Self::Split(s) => s.validate(),
+        }
+    }
+    fn splits_projection(&self) -> bool {
+        matches!(self, Self::Split(_))
+    }
+    fn velocity_source(&self, i: usize, input: &SourceInput<'_>) -> f64 {
+        match self {
+            Self::NumberDensity(s) => s.velocity_source(i, input),
+            Self::Mixed(s) => s.velocity_source(i, input),
+            Self::Split(s) => s.velocity_source(i, input),
+        }
+    }
+    fn density_tolerance(&self) -> Option<f64> {
+        match self {
+            Self::Split(s) => s.density_tolerance(),
+            _ => None,
         }
     }
 }
@@ -160,8 +190,8 @@ pub struct FswPhysics {
     /// welding) tolerances from 1e-6 to 1e-3 change the mean torque, power, dissipation, plastic
     /// heat and mean temperature under the shoulder by less than 0.02 % (docs/performance_fsw.md).
     pub viscous_tolerance: f64,
-    /// Source of the pressure Poisson equation. Default: mixed, `gamma = 0.01`. Scene key
-    /// `pressure_source = { kind = "mixed" | "number_density", relaxation = gamma }`.
+    /// Source of the pressure Poisson equation. Default: split, `gamma = 0.3`. Scene key
+    /// `pressure_source = { kind = "split" | "mixed" | "number_density", relaxation = gamma }`.
     pub pressure_source: FswPressureSource,
     /// Solver of the pressure Poisson equation.
     pub pressure_solver: SolverKind,

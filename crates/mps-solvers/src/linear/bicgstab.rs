@@ -63,6 +63,9 @@ impl<P: Preconditioner> BiCgStab<P> {
 preconditioned_constructors!(BiCgStab, "BiCGStab");
 
 impl<P: Preconditioner> LinearSolver for BiCgStab<P> {
+    fn settings_mut(&mut self) -> Option<&mut SolverSettings> {
+        Some(&mut self.settings)
+    }
     fn name(&self) -> &'static str {
         preconditioned_name(
             [

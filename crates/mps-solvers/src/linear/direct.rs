@@ -170,6 +170,9 @@ impl DirectCholesky {
 }
 
 impl LinearSolver for DirectCholesky {
+    fn settings_mut(&mut self) -> Option<&mut SolverSettings> {
+        Some(&mut self.settings)
+    }
     fn name(&self) -> &'static str {
         "direct-cholesky"
     }

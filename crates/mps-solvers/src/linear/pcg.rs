@@ -67,6 +67,9 @@ impl<P: Preconditioner> Pcg<P> {
 preconditioned_constructors!(Pcg, "CG", ic0);
 
 impl<P: Preconditioner> LinearSolver for Pcg<P> {
+    fn settings_mut(&mut self) -> Option<&mut SolverSettings> {
+        Some(&mut self.settings)
+    }
     fn name(&self) -> &'static str {
         preconditioned_name(["pcg-jacobi", "pcg-ic0", "cg", "pcg"], self.precond.name())
     }

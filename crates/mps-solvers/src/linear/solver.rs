@@ -69,6 +69,13 @@ pub trait LinearSolver {
         Ok(())
     }
 
+    /// The solver's convergence settings, for a caller that solves one system of several to
+    /// another tolerance (the density part of a split projection); `None` for a solver without
+    /// settings. Default `None`.
+    fn settings_mut(&mut self) -> Option<&mut SolverSettings> {
+        None
+    }
+
     /// [`prepare`](Self::prepare) then [`solve_prepared`](Self::solve_prepared); the reported
     /// seconds include the set-up.
     fn solve(
@@ -279,6 +286,9 @@ impl<S: LinearSolver + ?Sized> LinearSolver for Box<S> {
         stats: &mut [SolveStats],
     ) -> Result<(), SolverError> {
         (**self).solve_prepared_multi(op, b, x, k, stats)
+    }
+    fn settings_mut(&mut self) -> Option<&mut SolverSettings> {
+        (**self).settings_mut()
     }
     fn solve(
         &mut self,

@@ -37,7 +37,8 @@ use std::time::Instant;
 
 mod source;
 pub use source::{
-    MixedSource, NumberDensitySource, PressureSource, SourceInput, VelocityDivergenceSource,
+    MixedSource, NumberDensitySource, PressureSource, SourceInput, SplitSource,
+    VelocityDivergenceSource,
 };
 
 /// Settings of the pressure solve.
@@ -331,8 +332,86 @@ impl PressureSystem {
             }
         }
         let assemble_seconds = t0.elapsed().as_secs_f64();
-        let matrix = &self.matrix;
+        let mut stats = self.finish(solver, reuse, true, pressure)?;
+        stats.isolated = isolated;
+        stats.surface = surface.iter().filter(|&&s| s).count();
+        stats.assemble_seconds = assemble_seconds;
+        Ok(stats)
+    }
 
+    /// Solves the system of the last [`solve`](Self::solve) again for another source `b_i =
+    /// source(i)` (Pa/m^2, read on that solve's unknowns), with the same matrix and
+    /// preconditioner, warm-started from the incoming `pressure` (Pa), which it overwrites as
+    /// [`solve`](Self::solve) does but without clamping (by linearity the solution adds to the
+    /// first one: a split projection solves the density part of its source this way), to the
+    /// relative `tolerance` where given (the solver's own otherwise, and for a solver without
+    /// [`settings`](LinearSolver::settings_mut)). Call it right after [`solve`](Self::solve)
+    /// on the same state.
+    pub fn solve_again<F, L>(
+        &mut self,
+        source: F,
+        tolerance: Option<f64>,
+        solver: &mut L,
+        pressure: &mut [f64],
+    ) -> Result<PressureStats, StepError>
+    where
+        F: Fn(usize) -> f64,
+        L: LinearSolver + ?Sized,
+    {
+        let t0 = Instant::now();
+        check_len("pressure", self.candidate.len(), pressure.len())?;
+        let candidate = &self.candidate;
+        // The Dirichlet values of the pressure equation are zero: the right-hand side is the
+        // source alone (held rows 0).
+        for (r, &p) in self.rhs.iter_mut().zip(self.map.particles()) {
+            *r = if candidate[p as usize] {
+                -source(p as usize)
+            } else {
+                0.0
+            };
+        }
+        self.x.clear();
+        resize_with_headroom(&mut self.x, self.map.n_unknowns(), 0.0);
+        self.map.gather(pressure, &mut self.x)?;
+        for (x, &p) in self.x.iter_mut().zip(self.map.particles()) {
+            if !candidate[p as usize] {
+                *x = 0.0;
+            }
+        }
+        let assemble_seconds = t0.elapsed().as_secs_f64();
+        let own = tolerance.and_then(|t| {
+            solver
+                .settings_mut()
+                .map(|s| std::mem::replace(&mut s.relative_tolerance, t))
+        });
+        let stats = self.finish(solver, true, false, pressure);
+        if let (Some(own), Some(s)) = (own, solver.settings_mut()) {
+            s.relative_tolerance = own;
+        }
+        let mut stats = stats?;
+        stats.assemble_seconds = assemble_seconds;
+        Ok(stats)
+    }
+
+    /// Solves the assembled system from the warm start in `self.x` (with the set-up of the
+    /// last solve when `reuse`), scatters it into `pressure` (surface, dummy and held particles
+    /// 0). `first`: the solve of [`solve`](Self::solve), whose iterations count in the
+    /// bookkeeping that decides on reusing the set-up and whose negative values are clamped
+    /// if asked. The statistics' counts of surface and isolated particles and the assembly
+    /// seconds are left 0 for the caller.
+    fn finish<L>(
+        &mut self,
+        solver: &mut L,
+        reuse: bool,
+        first: bool,
+        pressure: &mut [f64],
+    ) -> Result<PressureStats, StepError>
+    where
+        L: LinearSolver + ?Sized,
+    {
+        let map = &self.map;
+        let candidate = &self.candidate;
+        let matrix = &self.matrix;
         let t1 = Instant::now();
         let stats = if map.n_unknowns() > 0 {
             let stats = if reuse {
@@ -341,7 +420,9 @@ impl PressureSystem {
                 self.reuse.forget();
                 solver.solve(matrix, &self.rhs, &mut self.x)?
             };
-            self.reuse.solved(reuse, stats.iterations);
+            if first {
+                self.reuse.solved(reuse, stats.iterations);
+            }
             stats
         } else {
             crate::linear::SolveStats {
@@ -364,19 +445,17 @@ impl PressureSystem {
                 *p = 0.0;
             }
         }
-        if self.settings.clamp_negative {
+        if first && self.settings.clamp_negative {
             pressure.iter_mut().for_each(|p| *p = p.max(0.0));
         }
         Ok(PressureStats {
             unknowns: map.n_unknowns() - held,
             held,
-            surface: surface.iter().filter(|&&s| s).count(),
-            isolated,
             iterations: stats.iterations,
             relative_residual: stats.relative_residual,
-            assemble_seconds,
             solve_seconds,
             preconditioner_reused: reuse && map.n_unknowns() > 0,
+            ..PressureStats::default()
         })
     }
 }

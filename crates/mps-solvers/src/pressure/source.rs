@@ -36,6 +36,23 @@ pub trait PressureSource: Sync {
     fn validate(&self) -> Result<(), StepError> {
         Ok(())
     }
+    /// Whether the step splits its projection: the pressure of [`source`](Self::source)
+    /// corrects the positions, that of [`velocity_source`](Self::velocity_source) (a second
+    /// solve with the same matrix and preconditioner) the velocities. Default `false`: one
+    /// pressure corrects both.
+    fn splits_projection(&self) -> bool {
+        false
+    }
+    /// Source `b_i` (Pa/m^2) of the velocity's pressure when the projection is split
+    /// ([`splits_projection`](Self::splits_projection)). Default: [`source`](Self::source).
+    fn velocity_source(&self, i: usize, input: &SourceInput<'_>) -> f64 {
+        self.source(i, input)
+    }
+    /// Relative tolerance of a split projection's second solve, for the density part
+    /// `source - velocity_source` of the positions' pressure. Default `None`: the solver's own.
+    fn density_tolerance(&self) -> Option<f64> {
+        None
+    }
 }
 
 /// A source chosen at run time: `Box<dyn PressureSource + Send>` is itself a source, so a
@@ -52,6 +69,15 @@ impl PressureSource for Box<dyn PressureSource + Send> {
     }
     fn validate(&self) -> Result<(), StepError> {
         (**self).validate()
+    }
+    fn splits_projection(&self) -> bool {
+        (**self).splits_projection()
+    }
+    fn velocity_source(&self, i: usize, input: &SourceInput<'_>) -> f64 {
+        (**self).velocity_source(i, input)
+    }
+    fn density_tolerance(&self) -> Option<f64> {
+        (**self).density_tolerance()
     }
 }
 
@@ -155,5 +181,75 @@ impl PressureSource for MixedSource {
     }
     fn validate(&self) -> Result<(), StepError> {
         check_relaxation(self.relaxation)
+    }
+}
+
+/// The mixed source with its density term acting on the positions only (a split projection,
+/// after the two-step projection of Hu & Adams 2007 for incompressible SPH): the velocity is
+/// projected with the divergence source alone, `b_i^u = (rho/dt) <div u*>_i`, and the positions
+/// with the full mixed source, `b_i^r = b_i^u - gamma (rho/dt^2) (n*_i - n0)/n0`, so that
+/// `u^{k+1} = u* - (dt/rho) <grad P^u>` and `r^{k+1} = r* - (dt^2/rho) <grad P^r>`. The density
+/// term then closes the volume a drifting density error opens (holes behind a stirring tool)
+/// without adding the particle-scale velocity jitter it gives through the velocity. Costs a
+/// second solve with the same matrix and preconditioner.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
+pub struct SplitSource {
+    /// Relaxation `gamma` of the density-deviation term (dimensionless, >= 0).
+    pub relaxation: f64,
+    /// Relative tolerance of the density part's solve (in `(0, 1)`): it only has to remove
+    /// about `gamma` of the density error per step, not to project a velocity.
+    pub density_tolerance: f64,
+}
+
+impl Default for SplitSource {
+    /// `gamma = 0.3`, density tolerance `1e-2` (the FSW scenes' choice, docs/fsw.md).
+    fn default() -> Self {
+        Self {
+            relaxation: 0.3,
+            density_tolerance: 1e-2,
+        }
+    }
+}
+
+impl PressureSource for SplitSource {
+    fn needs_divergence(&self) -> bool {
+        true
+    }
+    #[inline]
+    fn source(&self, i: usize, s: &SourceInput<'_>) -> f64 {
+        MixedSource {
+            relaxation: self.relaxation,
+        }
+        .source(i, s)
+    }
+    fn name(&self) -> &'static str {
+        "split (divergence on velocities, density on positions)"
+    }
+    fn validate(&self) -> Result<(), StepError> {
+        check_relaxation(self.relaxation)?;
+        let t = self.density_tolerance;
+        if !(t > 0.0 && t < 1.0) {
+            return Err(StepError::InvalidParameter {
+                name: "density_tolerance",
+                value: format!("{t}"),
+                hint: "the density part's relative tolerance must lie in (0, 1) (1e-2 is usual)",
+            });
+        }
+        Ok(())
+    }
+    fn splits_projection(&self) -> bool {
+        true
+    }
+    fn density_tolerance(&self) -> Option<f64> {
+        Some(self.density_tolerance)
+    }
+    #[inline]
+    fn velocity_source(&self, i: usize, s: &SourceInput<'_>) -> f64 {
+        VelocityDivergenceSource.source(i, s)
     }
 }

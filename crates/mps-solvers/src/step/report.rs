@@ -45,8 +45,12 @@ pub struct StepReport {
     pub collisions: usize,
     /// What the regularisation did (collisions, shifts).
     pub regularisation: RegularisationStats,
-    /// Pressure solve statistics.
+    /// Pressure solve statistics (in a split projection, of the velocities' pressure).
     pub pressure: PressureStats,
+    /// In a split projection ([`PressureSource::splits_projection`]), the statistics of the
+    /// second solve, for the density part of the positions' pressure (on the set-up of the
+    /// first).
+    pub position_pressure: Option<PressureStats>,
     /// Rate at which the pressure correction changed the kinetic energy of the particles,
     /// `sum_i m_i (u*_i . du_i + |du_i|^2 / 2) / dt` with `du_i = -(dt/rho) <grad P>_i` and
     /// `m_i = rho l0^D` (W in 3-D, W per metre of depth in 2-D). An exact projection of the
@@ -60,4 +64,11 @@ pub struct StepReport {
     pub seconds: f64,
     /// Wall-clock seconds of its stages.
     pub stages: StageSeconds,
+}
+
+impl StepReport {
+    /// Iterations of the step's pressure solves: the one solve, or both of a split projection.
+    pub fn pressure_iterations(&self) -> usize {
+        self.pressure.iterations + self.position_pressure.map_or(0, |p| p.iterations)
+    }
 }

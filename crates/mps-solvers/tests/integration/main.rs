@@ -11,6 +11,7 @@ mod linear_errors;
 mod linear_solvers;
 mod semi_implicit;
 mod shifting;
+mod split_projection;
 mod step_parts;
 mod taylor_green;
 mod viscous;
