@@ -270,10 +270,7 @@ fn thread_drives_axial_flow_with_the_sign_of_its_direction() {
     );
     assert!(tip < 0.0, "{tip}");
     assert!(shoulder > 0.0, "{shoulder}");
-    // Without pitch what is left is the turning shoulder's own start-up pumping: 8.8 % of the
-    // threaded flux with the split projection (3.5 % with the mixed source, whose density
-    // term also acted on the velocities; it grows with the steps under both, docs/fsw.md).
-    assert!(none.abs() < 0.1 * tip.abs().min(shoulder.abs()), "{none}");
+    assert!(none.abs() < 0.05 * tip.abs().min(shoulder.abs()), "{none}");
 }
 
 /// Heat lost (W) through air and backing plate after a few heated steps of the small 3-D tool.
@@ -418,18 +415,18 @@ fn plan_view_continuum(source: Option<FswPressureSource>, steps: usize) -> PlanV
     }
 }
 
-/// The plan view to 1 000 steps (0.1 s) with the split projection, the default: no hole cell
-/// within two probe radii of the axis at any output (the issue's bar: 0.5 % of the cells), a
-/// low-density share below 1 %. The former default, the mixed source with `gamma = 0.01`, opens
-/// holes at the probe's trailing edge there (1.68 % of the cells at step 600). The energy
-/// balance over steps 501 to 1 000 (docs/fsw.md, "The split projection"): the pair dissipation
-/// of the viscous solve within 5 % of `omega M`; the strain-rate dissipation of the viscous
-/// prediction `u*` about 7 % above it, that of `u^{k+1}` about 20 % (the correction's
-/// particle-scale roughness).
+/// The plan view to 1 000 steps (0.1 s) with the split projection: no hole cell within two
+/// probe radii of the axis at any output (the issue's bar: 0.5 % of the cells), a low-density
+/// share below 1 %; its energy balance over steps 501 to 1 000 (docs/fsw.md, "The split
+/// projection"): the pair dissipation of the viscous solve within 5 % of `omega M`, the
+/// strain-rate dissipation of the viscous prediction `u*` about 7 % above it, that of
+/// `u^{k+1}` about 20 % (the correction's particle-scale roughness). The default, the mixed
+/// source with `gamma = 0.01`, opens holes at the probe's trailing edge there (1.68 % of the
+/// cells at step 600) and closes the balance on `u*` within 5 %.
 #[test]
-fn the_plan_view_stays_a_continuum_near_the_probe_with_the_split_projection() {
-    use mps_fsw::mps_solvers::MixedSource;
-    let split = plan_view_continuum(None, 1000);
+fn the_plan_view_keeps_its_holes_closed_with_the_split_projection() {
+    use mps_fsw::mps_solvers::SplitSource;
+    let split = plan_view_continuum(Some(FswPressureSource::Split(SplitSource::default())), 1000);
     eprintln!(
         "plan view, split projection, 1000 steps: hole share within 2 R at most {:.2} %, \
          low-density share at most {:.2} %; steps 501-1000: dissipation / omega M {:.3} \
@@ -449,13 +446,20 @@ fn the_plan_view_stays_a_continuum_near_the_probe_with_the_split_projection() {
         split.predicted
     );
     assert!(split.corrected > split.predicted + 0.05, "corrected");
-    let mixed = plan_view_continuum(
-        Some(FswPressureSource::Mixed(MixedSource { relaxation: 0.01 })),
-        600,
-    );
+    let mixed = plan_view_continuum(None, 600);
     eprintln!(
-        "plan view, mixed source gamma = 0.01, 600 steps: hole share within 2 R at most {:.2} %",
-        100.0 * mixed.max_hole_share
+        "plan view, mixed source gamma = 0.01 (the default), 600 steps: hole share within 2 R \
+         at most {:.2} %; steps 301-600: dissipation / omega M {:.3} (u^k+1), {:.3} (u*), pair {:.3}",
+        100.0 * mixed.max_hole_share,
+        mixed.corrected,
+        mixed.predicted,
+        mixed.pair
     );
     assert!(mixed.max_hole_share > 0.005, "{}", mixed.max_hole_share);
+    assert!(
+        (mixed.predicted - 1.0).abs() < 0.05,
+        "prediction: {}",
+        mixed.predicted
+    );
+    assert!(mixed.corrected > mixed.predicted + 0.05, "corrected");
 }

@@ -9,10 +9,10 @@ use mps_solvers::{ParticleRegularisation, SurfaceDetection, ViscousForm};
 use serde::{Deserialize, Serialize};
 
 /// The PPE source of an FSW run (docs/theory.md, the projection step). In a scene file:
-/// `pressure_source = { kind = "split", relaxation = 0.3 }` (the default),
-/// `{ kind = "mixed", relaxation = 0.01 }` or `{ kind = "number_density", relaxation = 1.0 }`
-/// (the relaxation optional, with the defaults of [`SplitSource`], [`MixedSource`] and
-/// [`NumberDensitySource`]).
+/// `pressure_source = { kind = "mixed", relaxation = 0.01 }` (the default),
+/// `{ kind = "split", relaxation = 0.3, density_tolerance = 1e-2 }` or
+/// `{ kind = "number_density", relaxation = 1.0 }` (the parameters optional, with the
+/// defaults of [`MixedSource`], [`SplitSource`] and [`NumberDensitySource`]).
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum FswPressureSource {
@@ -22,20 +22,21 @@ pub enum FswPressureSource {
     /// `b = (rho/dt) div u* - gamma (rho/dt^2)(n* - n0)/n0`: the number-density deficit of the
     /// layer below a free surface (0.35 % at `r_e = 2.1 l0` in 3-D) does not drive a flow, as
     /// it does with the density source (a clamped plate at rest sinks at 2.6 mm/s with it at
-    /// `l0` = 1 mm, `eta` = 1e3 Pa s). The default before the split projection: with
-    /// `gamma = 0.01` the density error drifts and holes open behind the probe.
+    /// `l0` = 1 mm, `eta` = 1e3 Pa s). The default. With `gamma = 0.01` the density error
+    /// drifts and holes open behind the probe (docs/fsw.md, "The split projection").
     Mixed(MixedSource),
     /// The mixed source with the density term on the positions only ([`SplitSource`]: the
     /// velocity projected with the divergence alone, the positions with the full source, two
-    /// solves sharing matrix and preconditioner). The default, `gamma = 0.3`: it keeps the
-    /// plan view's holes near the probe at 0 where the mixed source left 1.04 % of the cells
-    /// there (docs/fsw.md, "The split projection").
+    /// solves sharing matrix and preconditioner). At `gamma = 0.3` it keeps the plan view's
+    /// holes near the probe at 0 where the mixed source leaves 1.04 % of the cells there, but
+    /// over a full run it swells the free surface (Model 1 at 0.82 s: flash 310 against
+    /// 66 mm^3), so it is not the default (docs/fsw.md, "The split projection").
     Split(SplitSource),
 }
 
 impl Default for FswPressureSource {
     fn default() -> Self {
-        Self::Split(SplitSource::default())
+        Self::Mixed(MixedSource::default())
     }
 }
 
@@ -190,7 +191,7 @@ pub struct FswPhysics {
     /// welding) tolerances from 1e-6 to 1e-3 change the mean torque, power, dissipation, plastic
     /// heat and mean temperature under the shoulder by less than 0.02 % (docs/performance_fsw.md).
     pub viscous_tolerance: f64,
-    /// Source of the pressure Poisson equation. Default: split, `gamma = 0.3`. Scene key
+    /// Source of the pressure Poisson equation. Default: mixed, `gamma = 0.01`. Scene key
     /// `pressure_source = { kind = "split" | "mixed" | "number_density", relaxation = gamma }`.
     pub pressure_source: FswPressureSource,
     /// Solver of the pressure Poisson equation.

@@ -191,7 +191,9 @@ impl PressureSource for MixedSource {
 /// `u^{k+1} = u* - (dt/rho) <grad P^u>` and `r^{k+1} = r* - (dt^2/rho) <grad P^r>`. The density
 /// term then closes the volume a drifting density error opens (holes behind a stirring tool)
 /// without adding the particle-scale velocity jitter it gives through the velocity. Costs a
-/// second solve with the same matrix and preconditioner.
+/// second solve with the same matrix and preconditioner. Over a long run with a free surface
+/// it swells the surface (the FSW models to 0.82 s: five times the flash of the mixed source,
+/// docs/fsw.md), which is why the FSW scenes do not use it by default.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(
     feature = "serde",
@@ -207,7 +209,7 @@ pub struct SplitSource {
 }
 
 impl Default for SplitSource {
-    /// `gamma = 0.3`, density tolerance `1e-2` (the FSW scenes' choice, docs/fsw.md).
+    /// `gamma = 0.3`, density tolerance `1e-2` (measured on the FSW scenes, docs/fsw.md).
     fn default() -> Self {
         Self {
             relaxation: 0.3,

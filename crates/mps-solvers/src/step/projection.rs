@@ -78,15 +78,14 @@ impl ProjectionWork {
     /// `pressure` its `P`; negative values set to zero with `clamp`.
     pub(super) fn position_pressure(&mut self, pressure: &[f64], clamp: bool) -> &[f64] {
         self.position_pressure.clear();
-        self.position_pressure.extend(
-            pressure.iter().zip(&self.density_pressure).map(|(&a, &b)| {
+        self.position_pressure
+            .extend(pressure.iter().zip(&self.density_pressure).map(|(&a, &b)| {
                 if clamp {
                     (a + b).max(0.0)
                 } else {
                     a + b
                 }
-            }),
-        );
+            }));
         &self.position_pressure
     }
 }
