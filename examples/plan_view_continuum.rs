@@ -17,11 +17,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut sim = plan_view_simulation(&scene)?;
     let probe = DiagnosticProbe::<2>::for_scene(&scene)?;
     let radius = 2.0 * scene.tool.probe.radius_at(0.0);
-    let workpiece: Vec<bool> = sim
-        .roles()
-        .iter()
-        .map(|r| *r == ParticleRole::Workpiece)
-        .collect();
     let steps = (scene.end / scene.dt).round() as usize;
     println!("| step | t (s) | void share within 2 R | hole share within 2 R | cells there |");
     println!("|---|---|---|---|---|");
@@ -31,8 +26,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         if step % 100 == 0 {
             let t = sim.time();
-            let c = probe.continuum(&sim.particles().position, &workpiece, sim.motion(), t);
-            let near = probe.near_axis(&c, sim.motion(), t, radius);
+            let near = probe.near_axis_of(&sim, radius);
             println!(
                 "| {step} | {t:.3} | {:.2} % | {:.2} % | {} |",
                 100.0 * near.void_share(),

@@ -394,14 +394,7 @@ fn plan_view_continuum(source: Option<FswPressureSource>, steps: usize) -> PlanV
             pair += r.mps.viscous.pair_dissipation * volume;
         }
         if step % 100 == 0 {
-            let workpiece: Vec<bool> = sim
-                .roles()
-                .iter()
-                .map(|r| *r == ParticleRole::Workpiece)
-                .collect();
-            let t = sim.time();
-            let c = probe.continuum(&sim.particles().position, &workpiece, sim.motion(), t);
-            let near = probe.near_axis(&c, sim.motion(), t, radius);
+            let near = probe.near_axis_of(&sim, radius);
             max_hole_share = max_hole_share.max(near.hole_share());
             max_low_density = max_low_density.max(probe.measure(&sim).low_density_share);
         }

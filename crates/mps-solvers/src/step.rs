@@ -385,7 +385,6 @@ where
             // No set-up is ever shared: a reserve of held rows would only cost.
             self.pressure.settings.reserve_ratio = None;
         }
-        let split = self.source.splits_projection();
         let (pressure, position_pressure) = self.projection.solve(
             &mut self.pressure,
             &self.source,
@@ -396,7 +395,8 @@ where
         )?;
 
         let t_pressure = Instant::now();
-        // 7. correction on fluid particles.
+        // 7. correction on fluid particles (a split projection moves them by its own pressure).
+        let split = position_pressure.is_some();
         self.correction.compute(
             &ctx_g,
             &self.gradient,

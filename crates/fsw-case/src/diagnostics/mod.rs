@@ -303,14 +303,23 @@ impl<const D: usize> DiagnosticProbe<D> {
         }
     }
 
+    /// [`near_axis`](Self::near_axis) of `sim`'s current state: its void and hole cells
+    /// within `radius` (m) of the tool axis.
+    pub fn near_axis_of(&self, sim: &FswSimulation<D>, radius: f64) -> NearAxis {
+        let t = sim.time();
+        let c = self.continuum(
+            &sim.particles().position,
+            &workpiece_mask(sim),
+            sim.motion(),
+            t,
+        );
+        self.near_axis(&c, sim.motion(), t, radius)
+    }
+
     /// The diagnostics of `sim`'s current state (module docs).
     pub fn measure(&self, sim: &FswSimulation<D>) -> FswDiagnostics {
         let p = sim.particles();
-        let workpiece: Vec<bool> = sim
-            .roles()
-            .iter()
-            .map(|r| *r == ParticleRole::Workpiece)
-            .collect();
+        let workpiece = workpiece_mask(sim);
         let l0 = self.envelope.l0;
         let c = self.continuum(&p.position, &workpiece, sim.motion(), sim.time());
         let cell = self.envelope.cell_volume();
@@ -348,6 +357,14 @@ impl<const D: usize> DiagnosticProbe<D> {
             temperature_p999: p999,
         }
     }
+}
+
+/// Which particles of `sim` are workpiece.
+fn workpiece_mask<const D: usize>(sim: &FswSimulation<D>) -> Vec<bool> {
+    sim.roles()
+        .iter()
+        .map(|r| *r == ParticleRole::Workpiece)
+        .collect()
 }
 
 /// The diagnostics of a whole run, from the [`DIAGNOSTIC_COLUMNS`] of its series.

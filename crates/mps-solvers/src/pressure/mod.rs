@@ -323,14 +323,7 @@ impl PressureSystem {
                 *r -= source.source(p as usize, input);
             }
         }
-        self.x.clear();
-        resize_with_headroom(&mut self.x, map.n_unknowns(), 0.0);
-        map.gather(pressure, &mut self.x)?;
-        for (x, &p) in self.x.iter_mut().zip(map.particles()) {
-            if !candidate[p as usize] {
-                *x = 0.0;
-            }
-        }
+        self.load_warm_start(pressure)?;
         let assemble_seconds = t0.elapsed().as_secs_f64();
         let mut stats = self.finish(solver, reuse, true, pressure)?;
         stats.isolated = isolated;
@@ -370,14 +363,7 @@ impl PressureSystem {
                 0.0
             };
         }
-        self.x.clear();
-        resize_with_headroom(&mut self.x, self.map.n_unknowns(), 0.0);
-        self.map.gather(pressure, &mut self.x)?;
-        for (x, &p) in self.x.iter_mut().zip(self.map.particles()) {
-            if !candidate[p as usize] {
-                *x = 0.0;
-            }
-        }
+        self.load_warm_start(pressure)?;
         let assemble_seconds = t0.elapsed().as_secs_f64();
         let own = tolerance.and_then(|t| {
             solver
@@ -391,6 +377,20 @@ impl PressureSystem {
         let mut stats = stats?;
         stats.assemble_seconds = assemble_seconds;
         Ok(stats)
+    }
+
+    /// Gathers the warm start of the numbered particles from `pressure` (Pa) into `self.x`,
+    /// held rows at 0.
+    fn load_warm_start(&mut self, pressure: &[f64]) -> Result<(), StepError> {
+        self.x.clear();
+        resize_with_headroom(&mut self.x, self.map.n_unknowns(), 0.0);
+        self.map.gather(pressure, &mut self.x)?;
+        for (x, &p) in self.x.iter_mut().zip(self.map.particles()) {
+            if !self.candidate[p as usize] {
+                *x = 0.0;
+            }
+        }
+        Ok(())
     }
 
     /// Solves the assembled system from the warm start in `self.x` (with the set-up of the
